@@ -1,0 +1,92 @@
+"""The one declarative table of particle fields.
+
+A row says what a field is called inside gadgetpy and in a GADGET-4 snapshot, its dtype and
+shape, which particle types carry it, its units as powers of the code length, mass and velocity
+units, its a- and h-scaling exponents (GADGET-4's ``a_scaling`` / ``h_scaling`` attributes, used
+in comoving runs) and the module that owns it. Snapshots, restart files and ``gadgetpy info``
+are all driven by this table: a module adds a field by adding one row (``register``).
+
+Restart files hold every field with ``restart=True`` in float64/int64 as it is in memory, so a
+resumed run continues with identical bits.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+ALL_TYPES = (0, 1, 2, 3, 4, 5)
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str  # attribute name on Particles (e.g. "pos")
+    dataset: str  # GADGET-4 HDF5 dataset name (e.g. "Coordinates"), None: never in snapshots
+    dtype: str  # in-memory dtype ("f8", "u8", "i4", ...)
+    ncomp: int  # 1 for a scalar per particle, 3 for vectors
+    types: tuple  # particle types that carry it
+    length: int = 0  # powers of UnitLength, UnitMass, UnitVelocity (GADGET-4's
+    mass: int = 0  # length_scaling, mass_scaling, velocity_scaling)
+    velocity: int = 0
+    a_scaling: float = 0.0  # exponent of a in comoving runs
+    h_scaling: float = 0.0  # exponent of h in comoving runs
+    module: str = "core"
+    snapshot: bool = True  # written to snapshots
+    restart: bool = True  # written to restart files
+    has_units: bool = True  # dimensionless fields (IDs, abundances) carry no unit attributes
+    doc: str = ""
+    cgs_factor: float = None  # override of to_cgs (e.g. Msun/yr for StarFormationRate)
+
+    def shape(self, n):
+        return (n,) if self.ncomp == 1 else (n, self.ncomp)
+
+    def per_type(self):
+        """True when the array holds only one particle type (stored with that type's count)."""
+        return len(self.types) == 1
+
+
+_TABLE = {}
+
+
+def register(*fields):
+    for f in fields:
+        if f.name in _TABLE:
+            raise RuntimeError(f"field {f.name} registered twice")
+        _TABLE[f.name] = f
+
+
+def table():
+    return _TABLE
+
+
+def by_dataset(name):
+    for f in _TABLE.values():
+        if f.dataset == name:
+            return f
+    return None
+
+
+# The core fields every run has. Velocities are stored as GADGET stores them: in non-comoving
+# runs dx/dt; in comoving runs the snapshot holds sqrt(a) dx/dt (a_scaling 0.5 turns it into the
+# peculiar velocity a dx/dt).
+register(
+    Field("pos", "Coordinates", "f8", 3, ALL_TYPES, length=1, a_scaling=1, h_scaling=-1,
+          doc="position"),
+    Field("vel", "Velocities", "f8", 3, ALL_TYPES, velocity=1, a_scaling=0.5,
+          doc="velocity (comoving runs: sqrt(a) dx/dt in snapshots)"),
+    Field("ids", "ParticleIDs", "u8", 1, ALL_TYPES, has_units=False, doc="unique particle ID"),
+    Field("mass", "Masses", "f8", 1, ALL_TYPES, mass=1, h_scaling=-1, doc="particle mass"),
+    Field("u", "InternalEnergy", "f8", 1, (0,), velocity=2,
+          doc="specific internal energy"),
+    Field("acc", "Acceleration", "f8", 3, ALL_TYPES, length=-1, velocity=2, snapshot=False,
+          restart=True, doc="acceleration (kept for the next kick and the relative criterion)"),
+)
+
+
+def in_memory_dtype(field):
+    return np.dtype(field.dtype)
+
+# Rows owned by physics modules (kept here so that the whole table is known without importing
+# any module's kernels).
+register(
+    Field("pot", "Potential", "f8", 1, ALL_TYPES, velocity=2, a_scaling=-1, module="gravity",
+          doc="gravitational potential (EVALPOTENTIAL / OUTPUT_POTENTIAL)"),
+)

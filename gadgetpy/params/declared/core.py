@@ -1,0 +1,1 @@
+"""Parameters of the core: files, times, units, box, output (filled in by the foundation)."""

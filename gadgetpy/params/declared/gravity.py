@@ -1,0 +1,1 @@
+"""Parameters of the gravity module (declared by the gravity issue)."""
