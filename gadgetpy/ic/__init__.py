@@ -1,0 +1,40 @@
+"""Built-in initial-condition makers: ``gadgetpy ic SCENE -o FILE [options]``.
+
+Each scene is a small module with ``add_arguments(parser)`` and ``make(args) -> SnapshotData``.
+"""
+import argparse
+import importlib
+import shlex
+
+from gadgetpy.errors import UserError
+
+SCENES = {
+    "lattice": ("gadgetpy.ic.lattice", "uniform cubic lattice in a periodic box (gas or dark matter)"),
+    "plummer": ("gadgetpy.ic.plummer", "Plummer sphere in equilibrium (gravity only)"),
+    "sod": ("gadgetpy.ic.sod", "3D Sod shock tube from two lattices of equal-mass particles"),
+    "sedov": ("gadgetpy.ic.sedov", "3D Sedov-Taylor blast: energy in the central particles of a lattice"),
+}
+
+
+def scene_module(name):
+    if name not in SCENES:
+        raise UserError(f"unknown IC scene {name!r}; known scenes: {', '.join(SCENES)}")
+    return importlib.import_module(SCENES[name][0])
+
+
+def make_from_command(command, path, fmt=3, nfiles=1):
+    """Run 'SCENE [options]' (as given to gadgetpy ic) and write the result to path."""
+    from gadgetpy.io import formats
+
+    words = shlex.split(command)
+    if not words:
+        raise UserError("InitCondGenerator is empty")
+    module = scene_module(words[0])
+    parser = argparse.ArgumentParser(prog=f"gadgetpy ic {words[0]}", exit_on_error=False)
+    module.add_arguments(parser)
+    try:
+        args = parser.parse_args(words[1:])
+    except (argparse.ArgumentError, SystemExit) as err:
+        raise UserError(f"InitCondGenerator {command!r}: {err}") from None
+    data = module.make(args)
+    return formats.write_file(data, path, fmt=fmt, nfiles=nfiles)

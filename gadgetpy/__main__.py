@@ -1,0 +1,5 @@
+import sys
+
+from gadgetpy.cli import main
+
+sys.exit(main())

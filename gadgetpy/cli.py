@@ -1,0 +1,262 @@
+"""The command line: gadgetpy run | ic | convert | info | params | demo.
+
+User mistakes (``gadgetpy.errors.UserError``) end as one line ``gadgetpy: error: ...`` and exit
+status 1, without a traceback; warnings print as ``gadgetpy: warning: ...``.
+"""
+import argparse
+import os
+import sys
+import warnings
+
+import numpy as np
+
+from gadgetpy import __version__
+from gadgetpy.errors import UserError
+
+
+def _warning_line(message, category, filename, lineno, file=None, line=None):
+    print(f"gadgetpy: warning: {message}", file=sys.stderr if file is None else file)
+
+
+# ----------------------------------------------------------------------------------- run
+def cmd_run(args):
+    from gadgetpy import simulation
+
+    status = simulation.run(args.paramfile, config=args.config, restart_run=args.restart, max_steps=args.steps,
+                            progress=not args.quiet)
+    return 0 if status in ("finished", "stopped") else 1
+
+
+# ----------------------------------------------------------------------------------- ic
+def _add_ic_output_options(parser, required=True):
+    parser.add_argument("-o", "--output", required=required, help="output file (base name for --files > 1)")
+    parser.add_argument("--format", choices=["hdf5", "gadget1", "gadget2"], default="hdf5",
+                        help="file format (default hdf5)")
+    parser.add_argument("--files", type=int, default=1, help="number of files (default 1)")
+
+
+def cmd_ic(scene_name, argv):
+    import gadgetpy.ic as ic
+    from gadgetpy.io import formats
+
+    module = ic.scene_module(scene_name)
+    parser = argparse.ArgumentParser(prog=f"gadgetpy ic {scene_name}", description=ic.SCENES[scene_name][1])
+    _add_ic_output_options(parser)
+    module.add_arguments(parser)
+    args = parser.parse_args(argv)
+    if args.files < 1:
+        raise UserError(f"--files = {args.files} must be at least 1")
+    data = module.make(args)
+    fmt = formats.FORMAT_BY_NAME[args.format]
+    written = formats.write_file(data, args.output, fmt=fmt, nfiles=args.files)
+    counts = data.npart()
+    print(f"gadgetpy: wrote {', '.join(written)} ({scene_name}: "
+          + ", ".join(f"{int(n)} of type {t}" for t, n in enumerate(counts) if n) + ")")
+    return 0
+
+
+# ----------------------------------------------------------------------------------- convert
+def cmd_convert(args):
+    from gadgetpy.io import formats
+
+    if args.to is None:
+        if args.output.endswith(".hdf5"):
+            args.to = "hdf5"
+        else:
+            raise UserError(f"{args.output}: give the output format with --to hdf5|gadget1|gadget2")
+    data = formats.read_file(args.input)
+    _header_cosmology_to_parameters(data)
+    written = formats.write_file(data, args.output, fmt=formats.FORMAT_BY_NAME[args.to], nfiles=args.files)
+    print(f"gadgetpy: wrote {', '.join(written)}")
+    return 0
+
+
+def _header_cosmology_to_parameters(data):
+    """GADGET-2 files keep Omega0, OmegaLambda, HubbleParam in the header, GADGET-4 in /Parameters:
+    carry them across so that no format loses them."""
+    for key in ("Omega0", "OmegaLambda", "HubbleParam"):
+        if key not in data.parameters and key in data.header:
+            data.parameters[key] = data.header[key]
+        if key in data.parameters:
+            data.header[key] = data.parameters[key]
+
+
+# ----------------------------------------------------------------------------------- info
+def cmd_info(args):
+    from gadgetpy.io import formats
+    from gadgetpy.io.ics import check_snapshot
+
+    fmt, names = formats.detect_format(args.file)
+    data = formats.read_file(args.file)
+    h = data.header
+    print(f"{args.file}: {formats.FORMAT_NAMES[fmt]}, {len(names)} file(s)")
+    comoving = int(data.parameters.get("ComovingIntegrationOn", 0)) == 1
+    print(f"  Time {h['Time']:.8g}" + (f"  (scale factor; redshift {h['Redshift']:.6g})" if comoving else
+                                       f"  Redshift {h['Redshift']:.6g}"))
+    print(f"  BoxSize {h['BoxSize']:.8g}")
+    units = {k: data.parameters[k] for k in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s")
+             if k in data.parameters}
+    if units:
+        print("  units: " + ", ".join(f"{k} = {v:.6g}" for k, v in units.items()))
+    else:
+        print("  units: not recorded in the file")
+    for key in ("Omega0", "OmegaLambda", "OmegaBaryon", "HubbleParam"):
+        if key in data.parameters or key in h:
+            print(f"  {key} {data.parameters.get(key, h.get(key))}")
+    for key in ("Schemes", "Kernel", "SmoothingLengthConvention", "GadgetpyVersion"):
+        if key in h:
+            print(f"  {key}: {h[key]}")
+    print(f"  {'type':>4} {'count':>12} {'mass':>24}  datasets")
+    for t in data.types():
+        sets = data.particles[t]
+        if "Masses" in sets:
+            m = sets["Masses"]
+            mass = f"{m.min():.5g} .. {m.max():.5g}"
+        else:
+            mass = f"{h['MassTable'][t]:.6g} (MassTable)"
+        listing = ", ".join(f"{name}{'' if a.ndim == 1 else 'x' + str(a.shape[1])}:{a.dtype.str[1:]}"
+                            for name, a in sets.items())
+        print(f"  {t:>4} {data.npart()[t]:>12} {mass:>24}  {listing}")
+    if args.check:
+        box = None
+        if h["BoxSize"] > 0:
+            box = np.full(3, float(h["BoxSize"]))
+            for axis, key in enumerate(("LONG_X_BITS", "LONG_Y_BITS", "LONG_Z_BITS")):
+                box[axis] /= 2.0 ** int(data.config.get(key, 0))
+        errors, notes = check_snapshot(data, args.file, box)
+        for note in notes:
+            print(f"warning: {note}")
+        for error in errors:
+            print(f"error: {error}")
+        if errors:
+            print(f"{args.file}: a run would refuse this file ({len(errors)} problems)")
+            return 1
+        print(f"{args.file}: OK, a run would accept it" + (" (periodic box checks with BoxSize "
+                                                            f"{box.tolist()})" if box is not None else ""))
+    return 0
+
+
+# ----------------------------------------------------------------------------------- params
+def cmd_params(args):
+    from gadgetpy.params import loader
+    from gadgetpy.params.schema import registry
+
+    if args.list or args.action is None:
+        rows = sorted(registry().values(), key=lambda p: (p.module, p.kind, p.name))
+        print(f"{'name':32} {'type':6} {'kind':9} {'default':>14} {'unit':22} {'module':8} doc")
+        for p in rows:
+            default = "(required)" if p.required else repr(p.default)
+            print(f"{p.name:32} {p.type.__name__:6} {p.kind:9} {default:>14} {p.unit[:22]:22} {p.module:8} {p.doc}")
+        return 0
+    if args.file is None:
+        raise UserError(f"gadgetpy params {args.action}: give a parameter file")
+    if args.action == "check":
+        params = loader.load(args.file, args.config)
+        print(f"{args.file}: {len(params.given())} parameters OK"
+              + (f", {len(params.ignored)} GADGET keys ignored" if params.ignored else ""))
+        return 0
+    if args.action == "convert":
+        values = loader.parse_file(args.file)
+        if args.config:
+            values.update(loader.parse_config_sh(args.config))
+        params = loader.ParameterSet.from_dict(values, args.file)  # checks every key
+        out = args.output or os.path.splitext(args.file)[0] + ".yml"
+        text = loader.to_yaml_text(params.given(), f"converted by gadgetpy {__version__} from {args.file}")
+        if params.ignored:
+            text += "# GADGET keys that gadgetpy ignores:\n" + "".join(f"# {k}: {v}\n" for k, v in params.ignored.items())
+        from gadgetpy.io.atomic import AtomicFiles
+
+        with AtomicFiles([out]) as (tmp,):
+            with open(tmp, "w") as f:
+                f.write(text)
+        print(f"gadgetpy: wrote {out}")
+        return 0
+    raise UserError(f"unknown params action {args.action}")
+
+
+# ----------------------------------------------------------------------------------- demo
+def cmd_demo(args):
+    from gadgetpy import demo
+
+    return demo.run_demo(args.outdir, quiet=args.quiet)
+
+
+# ----------------------------------------------------------------------------------- main
+def build_parser():
+    parser = argparse.ArgumentParser(prog="gadgetpy", description="Gadget-style cosmological N-body + SPH code.")
+    parser.add_argument("--version", action="version", version=f"gadgetpy {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run a simulation from a parameter file",
+                         description="Run a simulation from a YAML or GADGET-2/4 text parameter file.")
+    run.add_argument("paramfile", help="parameter file (.yml/.yaml: YAML; anything else: GADGET text format)")
+    run.add_argument("--config", help="GADGET-4 Config.sh whose options apply to this run")
+    run.add_argument("--restart", action="store_true", help="resume from OutputDir/restartfiles")
+    run.add_argument("--steps", type=int, default=None, metavar="N",
+                     help="stop after N steps and write restart files (as at TimeLimitCPU)")
+    run.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+    import gadgetpy.ic as ic
+
+    icp = sub.add_parser("ic", help="make initial conditions for a built-in scene", add_help=True,
+                         description="Make initial conditions. Scenes: " + "; ".join(
+                             f"{k}: {v[1]}" for k, v in ic.SCENES.items()) +
+                         ". 'gadgetpy ic SCENE --help' lists a scene's options.")
+    icp.add_argument("scene", choices=list(ic.SCENES), help="scene name")
+    _add_ic_output_options(icp, required=False)
+
+    conv = sub.add_parser("convert", help="convert ICs or snapshots between formats",
+                          description="Convert any supported IC or snapshot (HDF5, binary format 1 or 2, one or "
+                                      "several files) to any other.")
+    conv.add_argument("input")
+    conv.add_argument("output", help="output file, or base name when --files > 1")
+    conv.add_argument("--to", choices=["hdf5", "gadget1", "gadget2"], help="output format (default: hdf5 for .hdf5)")
+    conv.add_argument("--files", type=int, default=1, help="number of output files (default 1)")
+
+    info = sub.add_parser("info", help="describe an IC or snapshot file",
+                          description="Header, units, time, and a table per particle type.")
+    info.add_argument("file")
+    info.add_argument("--check", action="store_true", help="validate the file as a run would, without running")
+
+    par = sub.add_parser("params", help="list, check or convert parameters",
+                         description="gadgetpy params --list | params check FILE [--config C] | "
+                                     "params convert FILE.param [-o OUT.yml] [--config C]")
+    par.add_argument("action", nargs="?", choices=["check", "convert"])
+    par.add_argument("file", nargs="?")
+    par.add_argument("--list", action="store_true", help="every parameter: name, type, default, unit, module, doc")
+    par.add_argument("--config", help="a GADGET-4 Config.sh to check or convert with the file")
+    par.add_argument("-o", "--output", help="output YAML file for convert")
+
+    demo = sub.add_parser("demo", help="make ICs for a small built-in scene and run it",
+                          description="Run the built-in demo scene end to end (nothing to download).")
+    demo.add_argument("--outdir", default="gadgetpy_demo", help="directory for ICs and output (default gadgetpy_demo)")
+    demo.add_argument("--quiet", action="store_true")
+    return parser
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    warnings.showwarning = _warning_line
+    parser = build_parser()
+    from gadgetpy.ic import SCENES
+
+    try:
+        if len(argv) >= 2 and argv[0] == "ic" and argv[1] in SCENES:
+            # a scene has its own options: its parser takes the rest of the line
+            return cmd_ic(argv[1], argv[2:])
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
+                "demo": cmd_demo}[args.command](args)
+    except UserError as err:
+        print(f"gadgetpy: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("gadgetpy: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

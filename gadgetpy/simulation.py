@@ -1,0 +1,466 @@
+"""The run: modules chosen by the parameters, a kick-drift-kick loop, outputs, logs, restarts.
+
+    sim = Simulation.from_file("params.yml")      # or Simulation(ParameterSet)
+    sim.run()
+
+Step skeleton (a global step of MaxSizeTimestep for now; hierarchical bins come later):
+
+    forces at the start; snapshot(s) due at TimeBegin hold the ICs as read
+    repeat: half kick -> drift (outputs inside the step are written from drifted/predicted
+            particles) -> forces from every active module -> half kick -> logs, restart files
+
+A module that the parameters do not switch on is never imported (see ``MODULES``).
+"""
+import importlib
+import math
+import os
+import sys
+import time as wallclock
+import warnings
+
+import numpy as np
+
+from gadgetpy import __version__
+from gadgetpy.errors import ParameterError, UserError
+from gadgetpy.io import formats, restart
+from gadgetpy.io.atomic import AtomicFiles
+from gadgetpy.io.ics import load_particles, snapshot_data, wrap_positions
+from gadgetpy.params import loader
+from gadgetpy.timeline import TIMEBASE, Timeline, output_ticks
+from gadgetpy.units import Units
+
+# (name, switch: a function of the parameters, "module.path:ClassName"). Order = call order.
+MODULES = [
+    ("gravity", lambda params: params["SELFGRAVITY"], "gadgetpy.gravity.module:GravityModule"),
+]
+
+
+class TimeState:
+    """Current time as modules see it."""
+
+    def __init__(self, timeline, ti):
+        self.timeline = timeline
+        self.ti = ti
+
+    @property
+    def t(self):
+        return self.timeline.time(self.ti)
+
+    @property
+    def a(self):
+        return self.t if self.timeline.comoving else 1.0
+
+
+class Simulation:
+    def __init__(self, params, restart_run=False, max_steps=None, progress=True):
+        self.params = params
+        self.source = params.source
+        self.progress = progress
+        self.max_steps = max_steps
+        self.wall_start = wallclock.time()
+        self.comm = None
+        self._check_run_parameters()
+        self.units = Units.from_params(params)
+        self.boxsize = self._box()
+        self.gamma = params["GAMMA"]
+        self.modules = self._make_modules()
+        self.output_dir = params["OutputDir"]
+        self._prepare_output_dir()
+        self.timeline = Timeline(params["TimeBegin"], params["TimeMax"], comoving=False)
+        self.step_ticks = self.timeline.step_ticks(params["MaxSizeTimestep"])
+        self._check_min_step()
+        self.outputs = output_ticks(self.timeline, params, self.source)
+        self.timings = {"drift": 0.0, "kick": 0.0, "snapshot": 0.0, "restart": 0.0}
+        for module in self.modules:
+            self.timings[module.name] = 0.0
+        if restart_run:
+            self._resume()
+        else:
+            self._start()
+        self.time = TimeState(self.timeline, self.ti)
+        for module in self.modules:
+            module.setup(self)
+        if restart_run:
+            restart.restore_module_states(self, self._restart_states)
+
+    @classmethod
+    def from_file(cls, path, config=None, **kwargs):
+        return cls(loader.load(path, config), **kwargs)
+
+    # ------------------------------------------------------------------------ set-up
+    def _check_run_parameters(self):
+        p = self.params
+        if p["TimeMax"] <= p["TimeBegin"]:
+            raise ParameterError(f"{self.source}: TimeMax = {p['TimeMax']} must be after TimeBegin = {p['TimeBegin']}")
+        if p["ComovingIntegrationOn"]:
+            raise ParameterError(f"{self.source}: ComovingIntegrationOn = 1: comoving integration is not in this "
+                                 "version of gadgetpy yet")
+        if "." in p["SnapshotFileBase"] or "/" in p["SnapshotFileBase"]:
+            raise ParameterError(f"{self.source}: SnapshotFileBase = {p['SnapshotFileBase']!r} must not contain '.' or "
+                                 "'/' (yt and pynbody cut file names at the first dot)")
+        if p["MinSizeTimestep"] > p["MaxSizeTimestep"]:
+            raise ParameterError(f"{self.source}: MinSizeTimestep = {p['MinSizeTimestep']} is larger than "
+                                 f"MaxSizeTimestep = {p['MaxSizeTimestep']}")
+
+    def _check_min_step(self):
+        dt = self.step_ticks * self.timeline.interval
+        if dt < self.params["MinSizeTimestep"]:
+            raise ParameterError(f"{self.source}: the timestep {dt:.6g} (MaxSizeTimestep rounded to the timeline) is "
+                                 f"below MinSizeTimestep = {self.params['MinSizeTimestep']}")
+
+    def _box(self):
+        p = self.params
+        if not p["PERIODIC"]:
+            return None
+        if p["BoxSize"] <= 0:
+            raise ParameterError(f"{self.source}: PERIODIC is on but BoxSize = {p['BoxSize']}; give the box side")
+        bits = np.array([p["LONG_X_BITS"], p["LONG_Y_BITS"], p["LONG_Z_BITS"]], dtype=np.float64)
+        return p["BoxSize"] / 2.0**bits
+
+    def _make_modules(self):
+        modules = []
+        for name, switch, target in MODULES:
+            if switch(self.params):
+                path, cls = target.split(":")
+                modules.append(getattr(importlib.import_module(path), cls)(self))
+        return modules
+
+    def _prepare_output_dir(self):
+        d = self.output_dir
+        try:
+            os.makedirs(d, exist_ok=True)
+            probe = os.path.join(d, f".gadgetpy-write-test-{os.getpid()}")
+            with open(probe, "w") as f:
+                f.write("ok")
+            os.remove(probe)
+        except OSError as err:
+            raise UserError(f"{self.source}: OutputDir {d!r} cannot be written ({err.strerror})") from None
+
+    def _read_ics(self):
+        p = self.params
+        path = p["InitCondFile"]
+        generator = p["InitCondGenerator"]
+        if generator and not _ic_exists(path):
+            from gadgetpy.ic import make_from_command
+
+            print(f"gadgetpy: making {path} with 'gadgetpy ic {generator}'", file=sys.stderr)
+            make_from_command(generator, path, p["ICFormat"])
+        data = formats.read_file(path, expected_format=p["ICFormat"], what="InitCondFile")
+        source = path
+        particles = load_particles(data, source, box=self.boxsize, units=self.units, gamma=self.gamma,
+                                   init_gas_temp=p["InitGasTemp"], min_gas_temp=p["MinGasTemp"])
+        return particles, data
+
+    def _start(self):
+        self.particles, _ = self._read_ics()
+        self.ti = 0
+        self.step = 0
+        self.next_output = 0
+        self.snapshot_number = 0
+        self.wall_used_before = 0.0
+        self._write_parameter_files()
+        self._open_logs(new=True)
+        self._compute_forces()
+
+    def _resume(self):
+        state = restart.read_restart(self)
+        self.particles = state["particles"]
+        self.ti = state["ti"]
+        self.step = state["step"]
+        self.next_output = state["next_output"]
+        self.snapshot_number = state["snapshot_number"]
+        self.wall_used_before = state["wall_used"]
+        self._restart_states = state["modules"]
+        self._write_parameter_files()
+        self._open_logs(new=False)
+
+    def _write_parameter_files(self):
+        """used_parameters.yml (every value the run reads, defaults filled in) and
+        unused_parameters.yml (keys of the file that nothing read), as SWIFT does."""
+        used = self.used_parameters()
+        unused = self.params.unused()
+        header = f"written by gadgetpy {__version__} for {self.source}"
+        for name, values in (("used_parameters.yml", used), ("unused_parameters.yml", unused)):
+            path = os.path.join(self.output_dir, name)
+            with AtomicFiles([path]) as (tmp,):
+                with open(tmp, "w") as f:
+                    f.write(loader.to_yaml_text(values, header))
+
+    def used_parameters(self):
+        # The core's own keys are read at start-up; output-related ones below are read here so
+        # that they always appear in the used set and in every snapshot.
+        for name in ("OutputDir", "SnapshotFileBase", "NumFilesPerSnapshot", "SnapFormat", "Omega0", "OmegaLambda",
+                     "OmegaBaryon", "HubbleParam", "BoxSize", "OUTPUT_IN_DOUBLEPRECISION", "IDS_64BIT",
+                     "TimeLimitCPU", "CpuTimeBetRestartFile", "TimeBetStatistics", "NTYPES", "DOUBLEPRECISION"):
+            self.params[name]
+        return self.params.used()
+
+    # ------------------------------------------------------------------------ logs
+    def _open_logs(self, new):
+        mode = "w" if new else "a"
+        d = self.output_dir
+        self.energy_log = open(os.path.join(d, "energy.txt"), mode)
+        self.info_log = open(os.path.join(d, "info.txt"), mode)
+        self.timings_log = open(os.path.join(d, "timings.txt"), mode)
+        if new:
+            columns = ["time", "total", "kinetic", "thermal"] + self._module_energy_names()
+            self.energy_log.write("# gadgetpy energy log; columns: " + " ".join(columns) + "\n")
+            self.timings_log.write("# step time dt wall_step " + " ".join(k.replace(" ", "_") for k in self.timings)
+                                   + "\n")
+        self.last_statistics_ti = None
+
+    def _module_energy_names(self):
+        names = []
+        for module in self.modules:
+            names += list(getattr(module, "energy_names", ()))
+        return names
+
+    def energies(self):
+        p = self.particles
+        kinetic = 0.5 * float(np.sum(p.mass * np.einsum("ij,ij->i", p.vel, p.vel)))
+        thermal = float(np.sum(p.of_type(0, "mass") * p.u)) if p.npart[0] else 0.0
+        parts = {"kinetic": kinetic, "thermal": thermal}
+        for module in self.modules:
+            parts.update(module.energies(self))
+        parts["total"] = sum(parts.values())
+        return parts
+
+    def _log_energy(self):
+        e = self.energies()
+        names = ["total", "kinetic", "thermal"] + self._module_energy_names()
+        self.energy_log.write(f"{self.time.t:.17g} " + " ".join(f"{e.get(n, 0.0):.17g}" for n in names) + "\n")
+
+    def _statistics_due(self):
+        between = self.params["TimeBetStatistics"]
+        if self.last_statistics_ti is None or between <= 0:
+            return True
+        return self.time.t - self.timeline.time(self.last_statistics_ti) >= between * (1 - 1e-12)
+
+    # ------------------------------------------------------------------------ physics
+    def _compute_forces(self):
+        p = self.particles
+        p.acc[:] = 0.0
+        active = np.arange(p.n, dtype=np.int64)
+        for module in self.modules:
+            t0 = wallclock.perf_counter()
+            module.compute_forces(self, active)
+            self.timings[module.name] += wallclock.perf_counter() - t0
+
+    def _kick(self, dt):
+        t0 = wallclock.perf_counter()
+        p = self.particles
+        if self.modules:
+            p.vel += p.acc * dt
+        self.timings["kick"] += wallclock.perf_counter() - t0
+
+    def _drift(self, dt, pos=None):
+        """Positions drifted by dt with the current velocities (into ``pos`` if given)."""
+        t0 = wallclock.perf_counter()
+        p = self.particles
+        new = p.pos + p.vel * dt
+        if self.boxsize is not None:
+            new = wrap_positions(new, self.boxsize)
+        if pos is None:
+            p.pos[:] = new
+        self.timings["drift"] += wallclock.perf_counter() - t0
+        return new
+
+    # ------------------------------------------------------------------------ outputs
+    def snapshot_path(self, number):
+        base = self.params["SnapshotFileBase"]
+        nfiles = self.params["NumFilesPerSnapshot"]
+        if nfiles > 1:
+            folder = os.path.join(self.output_dir, f"snapdir_{number:03d}")
+            os.makedirs(folder, exist_ok=True)
+            return os.path.join(folder, f"{base}_{number:03d}")
+        return os.path.join(self.output_dir, f"{base}_{number:03d}.hdf5")
+
+    def header(self, t):
+        h = {"Time": t, "Redshift": 0.0, "BoxSize": self.params["BoxSize"] if self.boxsize is not None else 0.0,
+             "GadgetpyVersion": __version__,
+             "Schemes": "; ".join(m.name for m in self.modules) or "none (ballistic)",
+             "Kernel": getattr(self, "kernel_name", "none"),
+             # GADGET's convention, recorded so that readers need not guess: SmoothingLength is
+             # the radius where the kernel reaches zero, not its standard deviation.
+             "SmoothingLengthConvention": "kernel support radius (W(r, h) = 0 for r >= h), as GADGET"}
+        return h
+
+    def snapshot_parameters(self):
+        used = self.used_parameters()
+        parameters = {k: v for k, v in used.items() if loader.registry()[k].kind == "parameter"}
+        if not self.params["ComovingIntegrationOn"]:
+            # yt takes a file as cosmological when OmegaLambda != 0 and would then apply h
+            # factors; a non-comoving run records a non-cosmological universe.
+            for key in ("Omega0", "OmegaLambda", "OmegaBaryon"):
+                parameters[key] = 0.0
+        config = {k: v for k, v in used.items() if loader.registry()[k].kind == "config" and v not in (False, 0)}
+        return parameters, config
+
+    def write_snapshot(self, t, particles=None):
+        t0 = wallclock.perf_counter()
+        for module in self.modules:
+            module.before_snapshot(self)
+        p = particles if particles is not None else self.particles
+        parameters, config = self.snapshot_parameters()
+        data = snapshot_data(p, self.header(t), parameters, config, double=self.params["OUTPUT_IN_DOUBLEPRECISION"],
+                             long_ids=self.params["IDS_64BIT"])
+        path = self.snapshot_path(self.snapshot_number)
+        formats.write_file(data, path, fmt=3, nfiles=self.params["NumFilesPerSnapshot"])
+        self.info_log.write(f"snapshot {self.snapshot_number:03d} at time {t:.17g}: {path}\n")
+        self.snapshot_number += 1
+        self.timings["snapshot"] += wallclock.perf_counter() - t0
+
+    def _outputs_until(self, ti_end, ti_step_start, dt_step):
+        """Write every snapshot due in (current, ti_end]; those inside the step get positions
+        drifted from the step's start and velocities predicted with the start's acceleration."""
+        while self.next_output < len(self.outputs) and self.outputs[self.next_output] <= ti_end:
+            ti_out = int(self.outputs[self.next_output])
+            if ti_out == self.ti:
+                self.write_snapshot(self.timeline.time(ti_out))
+            else:
+                self.write_snapshot(self.timeline.time(ti_out), self._predicted(ti_step_start, ti_out, dt_step))
+            self.next_output += 1
+
+    def _predicted(self, ti_start, ti_out, dt_step):
+        """A copy of the particles at ti_out inside a step that started at ti_start (after its
+        first half kick): x = x0 + v_half (t - t0); v = v_half + a (t - t0 - dt/2)."""
+        import copy
+
+        p = copy.copy(self.particles)
+        tau = self.timeline.dt(ti_start, ti_out)
+        p.pos = self._drift(tau, pos=True)
+        p.vel = self.particles.vel + self.particles.acc * (tau - 0.5 * dt_step) if self.modules else self.particles.vel
+        return p
+
+    # ------------------------------------------------------------------------ loop
+    def wall_used(self):
+        return self.wall_used_before + (wallclock.time() - self.wall_start)
+
+    def run(self):
+        """Run to TimeMax (or to a stop: --steps, TimeLimitCPU). Returns 'finished' or 'stopped'."""
+        self._outputs_until(self.ti, self.ti, 0.0)  # snapshots due at the start
+        if self.last_statistics_ti is None and self.step == 0:
+            self._log_energy()
+            self.last_statistics_ti = self.ti
+        last_restart = wallclock.time()
+        steps_this_run = 0
+        reporter = Progress(self) if self.progress else None
+        status = "finished"
+        while self.ti < TIMEBASE:
+            step_start = wallclock.perf_counter()
+            ti_next = min(self.ti + self.step_ticks, TIMEBASE)
+            dt = self.timeline.dt(self.ti, ti_next)
+            self._kick(0.5 * dt)
+            self._outputs_until(ti_next - 1, self.ti, dt)
+            self._drift(dt)
+            ti_prev = self.ti
+            self.ti = ti_next
+            self.time.ti = ti_next
+            self._compute_forces()
+            self._kick(0.5 * dt)
+            self.step += 1
+            steps_this_run += 1
+            self._outputs_until(self.ti, ti_prev, dt)
+            if self._statistics_due():
+                self._log_energy()
+                self.last_statistics_ti = self.ti
+            wall_step = wallclock.perf_counter() - step_start
+            self.info_log.write(f"Sync-Point {self.step}, Time: {self.time.t:.17g}, Systemstep: {dt:.17g}\n")
+            self.timings_log.write(f"{self.step} {self.time.t:.10g} {dt:.6g} {wall_step:.6g} "
+                                   + " ".join(f"{v:.6g}" for v in self.timings.values()) + "\n")
+            if reporter:
+                reporter.update(dt)
+            self.last_dt = dt
+            if self.ti >= TIMEBASE:
+                break
+            if self.max_steps is not None and steps_this_run >= self.max_steps:
+                status = "stopped"
+                break
+            if self.wall_used() > 0.85 * self.params["TimeLimitCPU"]:
+                print(f"gadgetpy: 85% of TimeLimitCPU = {self.params['TimeLimitCPU']} s used; writing restart files "
+                      f"and stopping at step {self.step}", file=sys.stderr)
+                status = "stopped"
+                break
+            if wallclock.time() - last_restart > self.params["CpuTimeBetRestartFile"]:
+                self.write_restart()
+                last_restart = wallclock.time()
+        if status == "stopped":
+            self.write_restart()
+        if reporter:
+            reporter.done(status)
+        self._write_cpu_summary()
+        self.close()
+        return status
+
+    def write_restart(self):
+        t0 = wallclock.perf_counter()
+        restart.write_restart(self)
+        self.timings["restart"] += wallclock.perf_counter() - t0
+
+    def _write_cpu_summary(self):
+        path = os.path.join(self.output_dir, "cpu.txt")
+        total = self.wall_used()
+        with AtomicFiles([path]) as (tmp,):
+            with open(tmp, "w") as f:
+                f.write(f"# gadgetpy wall-clock seconds per part after step {self.step} (this run segment)\n")
+                f.write(f"total {total:.6g}\n")
+                for name, seconds in self.timings.items():
+                    f.write(f"{name.replace(' ', '_')} {seconds:.6g}\n")
+
+    def close(self):
+        for log in (self.energy_log, self.info_log, self.timings_log):
+            log.close()
+
+
+def _ic_exists(path):
+    try:
+        formats.detect_format(path)
+        return True
+    except UserError:
+        return False
+
+
+class Progress:
+    """Progress line on stderr: step, time, dt, steps per second, ETA (at most once a second)."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.start = wallclock.time()
+        self.ti0 = sim.ti
+        self.last = 0.0
+        self.tty = sys.stderr.isatty()
+
+    def update(self, dt, force=False):
+        now = wallclock.time()
+        if not force and now - self.last < 1.0:
+            return
+        self.last = now
+        sim = self.sim
+        elapsed = now - self.start
+        done = (sim.ti - self.ti0) / max(TIMEBASE - self.ti0, 1)
+        eta = elapsed / done * (1 - done) if done > 0 else math.inf
+        rate = (sim.step) / elapsed if elapsed > 0 else 0.0
+        line = (f"step {sim.step:7d}  t = {sim.time.t:.6g}  dt = {dt:.3g}  {100 * done:5.1f}%  "
+                f"{rate:.3g} steps/s  ETA {_hms(eta)}")
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+
+    def done(self, status):
+        self.update(getattr(self.sim, "last_dt", 0.0), force=True)
+        if self.tty:
+            print(file=sys.stderr)
+        print(f"gadgetpy: {status} at step {self.sim.step}, t = {self.sim.time.t:.6g}, "
+              f"{self.sim.snapshot_number} snapshots in {self.sim.output_dir}", file=sys.stderr)
+
+
+def _hms(seconds):
+    if not math.isfinite(seconds):
+        return "--:--:--"
+    s = int(seconds)
+    return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def run(paramfile, config=None, restart_run=False, max_steps=None, progress=True):
+    with warnings.catch_warnings():
+        sim = Simulation(loader.load(paramfile, config), restart_run=restart_run, max_steps=max_steps,
+                         progress=progress)
+    return sim.run()
