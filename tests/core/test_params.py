@@ -1,0 +1,115 @@
+"""Parameter files: YAML and GADGET text, Config.sh, validation messages."""
+import os
+import warnings
+
+import pytest
+
+from conftest import ROOT, run_cli
+from gadgetpy.errors import ParameterError
+from gadgetpy.params import loader
+from gadgetpy.params.schema import registry
+
+EXAMPLES = os.path.join(ROOT, "tests", "data", "gadget4-examples")
+
+
+def test_every_declared_parameter_is_complete():
+    for name, p in registry().items():
+        assert p.doc, name
+        assert p.module, name
+        assert p.type in (int, float, str, bool), name
+        if not p.required and p.default is not None:
+            assert isinstance(p.default, p.type) or (p.type is float and isinstance(p.default, int)), name
+
+
+def test_yaml_values_get_declared_types(tmp_path):
+    path = tmp_path / "p.yml"
+    path.write_text("InitCondFile: ics\nOutputDir: out\nTimeBegin: 0\nTimeMax: 1\nMaxSizeTimestep: 0.1\n"
+                    "PERIODIC: 1\nNumFilesPerSnapshot: 2.0\n")
+    params = loader.load(str(path))
+    assert params["TimeMax"] == 1.0 and isinstance(params["TimeMax"], float)
+    assert params["PERIODIC"] is True
+    assert params["NumFilesPerSnapshot"] == 2 and isinstance(params["NumFilesPerSnapshot"], int)
+    assert params["SnapshotFileBase"] == "snapshot"  # default filled in
+    assert "SnapshotFileBase" in params.used() and "BoxSize" not in params.used()
+
+
+@pytest.mark.parametrize("line, words", [
+    ("TimeMaxx: 2", ["TimeMaxx", "did you mean TimeMax"]),
+    ("timemax: 2", ["timemax", "did you mean TimeMax"]),
+    ("NumFilesPerSnapshot: 1.5", ["NumFilesPerSnapshot", "1.5", "integer"]),
+    ("ICFormat: 4", ["ICFormat", "4", "allowed values"]),
+    ("BoxSize: -1", ["BoxSize", "-1", ">= 0"]),
+    ("PERIODIC: maybe", ["PERIODIC", "maybe"]),
+    ("TimeBegin: [1, 2]", ["TimeBegin", "single value"]),
+])
+def test_bad_values_name_key_and_value(tmp_path, line, words):
+    path = tmp_path / "p.yml"
+    base = {"InitCondFile": "ics", "OutputDir": "out", "TimeBegin": "0", "TimeMax": "1", "MaxSizeTimestep": "0.1"}
+    key = line.split(":")[0]
+    base.pop(key, None)
+    path.write_text("".join(f"{k}: {v}\n" for k, v in base.items()) + line + "\n")
+    with pytest.raises(ParameterError) as err:
+        loader.load(str(path))
+    message = str(err.value)
+    assert str(path) in message
+    for word in words:
+        assert word in message
+
+
+def test_gadget_key_not_implemented_is_ignored_with_warning(tmp_path):
+    path = tmp_path / "p.yml"
+    path.write_text("InitCondFile: ics\nOutputDir: out\nTimeBegin: 0\nTimeMax: 1\nMaxSizeTimestep: 0.1\n"
+                    "MaxMemSize: 2000\nSofteningComovingClass17: 0.1\n")
+    with pytest.warns(loader.IgnoredParameterWarning, match="MaxMemSize.*ignored"):
+        params = loader.load(str(path))
+    assert "MaxMemSize" in params.unused()
+    assert "SofteningComovingClass17" in params.ignored
+
+
+def test_missing_required_key(tmp_path):
+    path = tmp_path / "p.yml"
+    path.write_text("OutputDir: out\nTimeBegin: 0\nTimeMax: 1\nMaxSizeTimestep: 0.1\n")
+    with pytest.raises(ParameterError, match="InitCondFile is missing"):
+        loader.load(str(path))
+
+
+@pytest.mark.parametrize("scene", ["sedov", "plummer"])
+def test_gadget4_parameterfiles_are_accepted_as_they_are(scene):
+    """The two files GADGET-4 ran (shared/reference/gadget4-examples), with their Config.sh."""
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        params = loader.load(os.path.join(EXAMPLES, f"{scene}.param"),
+                             config=os.path.join(EXAMPLES, f"{scene}.Config.sh"))
+    assert params["InitCondFile"].startswith("../ic_")
+    assert params["ICFormat"] == 3
+    if scene == "sedov":
+        assert params["PERIODIC"] is True and params["BoxSize"] == 1.0
+        assert params["MaxSizeTimestep"] == 0.001
+    else:
+        assert params["SELFGRAVITY"] is True and params["PERIODIC"] is False
+
+
+def test_gadget_text_and_yaml_give_the_same_values(tmp_path):
+    text = tmp_path / "run.param"
+    text.write_text("% comment\nInitCondFile  ./ics   % trailing\nOutputDir out\nTimeBegin 0.0\nTimeMax 2\n"
+                    "MaxSizeTimestep 1e-2\nBoxSize 10\n")
+    config = tmp_path / "Config.sh"
+    config.write_text("# options\nPERIODIC\nGAMMA=1.4\n")
+    params = loader.load(str(text), config=str(config))
+    yml = tmp_path / "run.yml"
+    assert run_cli("params", "convert", text, "--config", config, "-o", yml).returncode == 0
+    again = loader.load(str(yml))
+    assert again.given() == params.given()
+    assert again["GAMMA"] == 1.4 and again["PERIODIC"] is True and again["BoxSize"] == 10.0
+
+
+def test_params_list_and_check_cli(tmp_path):
+    out = run_cli("params", "--list")
+    assert out.returncode == 0
+    assert "TimeMax" in out.stdout and "PERIODIC" in out.stdout and "core" in out.stdout
+    bad = tmp_path / "bad.yml"
+    bad.write_text("InitCondFile: x\nOutputDir: o\nTimeBegin: 0\nTimeMax: 1\nMaxSizeTimestep: 1\nBoxSizee: 3\n")
+    out = run_cli("params", "check", bad)
+    assert out.returncode == 1
+    assert "BoxSizee" in out.stderr and "did you mean BoxSize" in out.stderr
+    assert "Traceback" not in out.stderr
