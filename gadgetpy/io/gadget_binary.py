@@ -142,8 +142,7 @@ def _read_header(path, start=None):
     """(fmt, byteorder, records after HEAD, header dict) of one file; ``start`` is the file's
     content or its beginning (read here if not given; 280 bytes hold a format-2 HEAD)."""
     if start is None:
-        with open(path, "rb") as f:
-            start = f.read(280)
+        start = _slurp(path, 280)
     found = _first_marker(start[:4])
     if found is None:
         raise InputFileError(f"{path}: not a GADGET binary file (first record marker is "
@@ -163,16 +162,16 @@ def _read_header(path, start=None):
 
 
 def binary_file_names(path):
-    """The files of the set ``path`` names, in order.
+    """The files of the GADGET binary set ``path`` names, in order; [] if ``path`` (or
+    ``path.0``) is not a readable GADGET binary file (so a dispatcher can try other formats).
 
     ``path`` is a single file, one file ``base.<i>`` of a set, or the base name ``base`` of a
     set ``base.0, base.1, ...``; the set's size is ``num_files`` in the first file's header
-    (a value <= 1 means a single file). A missing file is an InputFileError naming it.
+    (a value <= 1 means a single file). A missing file of a set is an InputFileError naming it.
     """
-    path = os.fspath(path)
     first = _existing(path)
-    if not os.path.isfile(first):
-        raise InputFileError(f"{path}: no such file (nor {path}.0)")
+    if detect_binary(first) is None:
+        return []
     num_files = _read_header(first)[3]["num_files"]
     if num_files <= 1:
         return [first]
@@ -364,10 +363,18 @@ def _decode(path, buf, bo, header, blocks, fsize):
     return particles
 
 
+def _slurp(path, size=-1):
+    """The first ``size`` bytes (all if -1) of file ``path``."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(size)
+    except OSError as e:
+        raise InputFileError(f"{path}: cannot be read ({e.strerror})") from None
+
+
 def _read_file(path):
     """(header, particles) of one file."""
-    with open(path, "rb") as f:
-        buf = f.read()
+    buf = _slurp(path)
     fmt, bo, records, header = _read_header(path, buf)
     n = int(header["npart"].sum())
     if fmt == 2:
@@ -391,6 +398,13 @@ def read_binary(path):
     Raises InputFileError naming the file and block for anything malformed.
     """
     names = binary_file_names(path)
+    if not names:  # say why
+        first = _existing(path)
+        if not os.path.isfile(first):
+            raise InputFileError(f"{path}: no such file (nor {path}.0)")
+        _read_header(first)
+        raise InputFileError(f"{first}: not a GADGET binary file (the first record is not a "
+                             f"256-byte header)")
     files = [_read_file(name) for name in names]
     first = files[0][0]
     for name, (header, _) in zip(names, files):

@@ -370,11 +370,20 @@ def test_not_a_gadget_file(tmp_path):
     with h5py.File(tmp_path / "snap.hdf5", "w") as f:
         f.create_group("Header")
     text = write(tmp_path / "params.txt", b"BoxSize 10.0\nTimeMax 1.0\n" * 20)
-    for path in (str(tmp_path / "snap.hdf5"), text):
+    fake = write(tmp_path / "fake", struct.pack("<i", 256) + bytes(300))  # bad closing marker
+    for path in (str(tmp_path / "snap.hdf5"), text, fake):
         assert gb.detect_binary(path) is None
-        with pytest.raises(InputFileError, match=rf"{os.path.basename(path)}: not a GADGET"):
+        assert gb.binary_file_names(path) == []  # the dispatcher may try other formats
+        with pytest.raises(InputFileError, match=rf"{os.path.basename(path)}: "):
             gb.read_binary(path)
-    assert gb.detect_binary(tmp_path / "nothing") is None
+    with pytest.raises(InputFileError, match=r"params\.txt: not a GADGET binary file"):
+        gb.read_binary(text)
+    with pytest.raises(InputFileError, match=r"fake: record markers of block HEAD disagree"):
+        gb.read_binary(fake)
+    for path in (tmp_path / "nothing", tmp_path):
+        assert gb.detect_binary(path) is None and gb.binary_file_names(path) == []
+        with pytest.raises(InputFileError, match="no such file"):
+            gb.read_binary(path)
 
 
 def test_multifile_set_with_missing_file(tmp_path):
