@@ -65,20 +65,9 @@ def cmd_convert(args):
         else:
             raise UserError(f"{args.output}: give the output format with --to hdf5|gadget1|gadget2")
     data = formats.read_file(args.input)
-    _header_cosmology_to_parameters(data)
     written = formats.write_file(data, args.output, fmt=formats.FORMAT_BY_NAME[args.to], nfiles=args.files)
     print(f"gadgetpy: wrote {', '.join(written)}")
     return 0
-
-
-def _header_cosmology_to_parameters(data):
-    """GADGET-2 files keep Omega0, OmegaLambda, HubbleParam in the header, GADGET-4 in /Parameters:
-    carry them across so that no format loses them."""
-    for key in ("Omega0", "OmegaLambda", "HubbleParam"):
-        if key not in data.parameters and key in data.header:
-            data.parameters[key] = data.header[key]
-        if key in data.parameters:
-            data.header[key] = data.parameters[key]
 
 
 # ----------------------------------------------------------------------------------- info

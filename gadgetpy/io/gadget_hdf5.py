@@ -20,6 +20,7 @@ from gadgetpy.io.snapdata import NTYPES, SnapshotData
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 _HEADER_FLOATS = ("Time", "Redshift", "BoxSize", "Omega0", "OmegaLambda", "HubbleParam")
+_COSMOLOGY = ("Omega0", "OmegaLambda", "HubbleParam")
 
 
 def is_hdf5(path):
@@ -151,6 +152,9 @@ def read_hdf5(path):
                 data = SnapshotData(header=hdr)
                 data.parameters = {k: _plain(v) for k, v in f["Parameters"].attrs.items()} if "Parameters" in f else {}
                 data.config = {k: _plain(v) for k, v in f["Config"].attrs.items()} if "Config" in f else {}
+                for key in _COSMOLOGY:  # GADGET-2 wrote them in the Header, GADGET-4 in /Parameters
+                    if key not in header.attrs and key in data.parameters:
+                        data.header[key] = float(data.parameters[key])
                 expected_totals = totals
             for t in range(NTYPES):
                 group_name = f"PartType{t}"
@@ -280,6 +284,9 @@ def _write_header(f, data, this_file, totals, nfiles):
     params = f.create_group("Parameters")
     for key, value in data.parameters.items():
         _write_attr(params.attrs, key, value)
+    for key in _COSMOLOGY:  # GADGET-4 keeps these in /Parameters only
+        if key not in data.parameters and key in h:
+            _write_attr(params.attrs, key, float(h[key]))
     config = f.create_group("Config")  # always present: without it yt takes the file for GIZMO
     config.attrs["NTYPES"] = np.int32(NTYPES)
     for key, value in data.config.items():
