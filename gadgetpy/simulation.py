@@ -89,6 +89,11 @@ class Simulation:
 
     # ------------------------------------------------------------------------ set-up
     def _check_run_parameters(self):
+        ranks = _mpi_ranks_from_environment()
+        if ranks > 1:
+            raise UserError(f"{self.source}: started on {ranks} MPI ranks; this version of gadgetpy runs on one "
+                            "rank (domain decomposition is not in it yet), and several copies of the same run would "
+                            "overwrite each other's files")
         p = self.params
         if p["TimeMax"] <= p["TimeBegin"]:
             raise ParameterError(f"{self.source}: TimeMax = {p['TimeMax']} must be after TimeBegin = {p['TimeBegin']}")
@@ -410,6 +415,15 @@ class Simulation:
     def close(self):
         for log in (self.energy_log, self.info_log, self.timings_log):
             log.close()
+
+
+def _mpi_ranks_from_environment():
+    """The size of an MPI job as the launchers (MPICH/Hydra, Open MPI, PMIx, Slurm) announce it."""
+    for key in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"):
+        value = os.environ.get(key, "")
+        if value.isdigit():
+            return int(value)
+    return 1
 
 
 def _ic_exists(path):
