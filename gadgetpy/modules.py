@@ -1,7 +1,13 @@
 """The interface every physics module fills in.
 
-A run is a loop over modules. ``gadgetpy.simulation`` decides from the parameters which modules
-are on (see ``MODULES`` there) and imports only those; a module that is off costs nothing.
+A run is a loop over modules. ``gadgetpy.simulation`` decides from the parameters (and the
+particle types present, e.g. SPH needs gas) which modules are on (see ``MODULES`` there) and
+imports only those; a module that is off costs nothing. The call order within a step:
+
+    kick(dt/2) -> drift(dt) -> compute_forces -> kick(dt/2) -> timestep_limit
+
+(the core kicks velocities with ``particles.acc`` and drifts positions itself; the hooks are for
+the module's own variables).
 Modules see the Simulation (``sim``) and use only:
 
 - ``sim.params[name]``   the parameter values (reading one marks it as used);
@@ -24,6 +30,14 @@ class Module:
     def setup(self, sim):
         """Called once after the ICs are loaded (or a restart is read): allocate arrays."""
 
+    def kick(self, sim, active, dt):
+        """Advance the module's own evolved variables (e.g. entropy) of the active particles by
+        a kick of length dt; the core kicks the velocities itself."""
+
+    def drift(self, sim, dt):
+        """Predict the module's variables of all particles over a drift of length dt (called
+        after the core has drifted the positions)."""
+
     def compute_forces(self, sim, active):
         """Add this module's accelerations to ``sim.particles.acc`` for the particles whose
         indices are in ``active`` (an int64 array; all particles for now)."""
@@ -38,3 +52,11 @@ class Module:
 
     def before_snapshot(self, sim):
         """Fill the fields this module writes to snapshots (e.g. the potential)."""
+
+    def restart_state(self):
+        """{name: array} of the module's own state that a restart must restore (beyond the
+        particle fields of the field table, which the core saves)."""
+        return {}
+
+    def restore_state(self, state):
+        """Take back what restart_state() returned."""

@@ -29,9 +29,10 @@ from gadgetpy.params import loader
 from gadgetpy.timeline import TIMEBASE, Timeline, output_ticks
 from gadgetpy.units import Units
 
-# (name, switch: a function of the parameters, "module.path:ClassName"). Order = call order.
+# (name, switch: a function of the parameters and the particle counts per type,
+#  "module.path:ClassName"). Order = call order within a step.
 MODULES = [
-    ("gravity", lambda params: params["SELFGRAVITY"], "gadgetpy.gravity.module:GravityModule"),
+    ("gravity", lambda params, npart: params["SELFGRAVITY"], "gadgetpy.gravity.module:GravityModule"),
 ]
 
 
@@ -63,25 +64,16 @@ class Simulation:
         self.units = Units.from_params(params)
         self.boxsize = self._box()
         self.gamma = params["GAMMA"]
-        self.modules = self._make_modules()
         self.output_dir = params["OutputDir"]
         self._prepare_output_dir()
         self.timeline = Timeline(params["TimeBegin"], params["TimeMax"], comoving=False)
-        self.step_ticks = self.timeline.step_ticks(params["MaxSizeTimestep"])
-        self._check_min_step()
+        self.max_step_ticks = self.timeline.step_ticks(params["MaxSizeTimestep"])
         self.outputs = output_ticks(self.timeline, params, self.source)
-        self.timings = {"drift": 0.0, "kick": 0.0, "snapshot": 0.0, "restart": 0.0}
-        for module in self.modules:
-            self.timings[module.name] = 0.0
+        self.timings = {"drift": 0.0, "kick": 0.0, "timesteps": 0.0, "snapshot": 0.0, "restart": 0.0}
         if restart_run:
             self._resume()
         else:
             self._start()
-        self.time = TimeState(self.timeline, self.ti)
-        for module in self.modules:
-            module.setup(self)
-        if restart_run:
-            restart.restore_module_states(self, self._restart_states)
 
     @classmethod
     def from_file(cls, path, config=None, **kwargs):
@@ -107,11 +99,31 @@ class Simulation:
             raise ParameterError(f"{self.source}: MinSizeTimestep = {p['MinSizeTimestep']} is larger than "
                                  f"MaxSizeTimestep = {p['MaxSizeTimestep']}")
 
-    def _check_min_step(self):
-        dt = self.step_ticks * self.timeline.interval
-        if dt < self.params["MinSizeTimestep"]:
-            raise ParameterError(f"{self.source}: the timestep {dt:.6g} (MaxSizeTimestep rounded to the timeline) is "
-                                 f"below MinSizeTimestep = {self.params['MinSizeTimestep']}")
+    def _next_step_ticks(self):
+        """The global step: MaxSizeTimestep or the smallest step any module allows, as a power of
+        two of timeline ticks on which the current time lies (so that steps nest as GADGET's do)."""
+        t0 = wallclock.perf_counter()
+        p = self.particles
+        active = self.active
+        dt_max = self.max_step_ticks * self.timeline.interval
+        limit, who = dt_max, "MaxSizeTimestep"
+        for module in self.modules:
+            dts = module.timestep_limit(self, active)
+            if dts is not None and len(dts):
+                i = int(np.argmin(dts))
+                if dts[i] < limit:
+                    limit, who = float(dts[i]), (module.name, i)
+        if limit < self.params["MinSizeTimestep"] or limit <= 0 or not math.isfinite(limit):
+            name, i = who
+            j = active[i]
+            raise UserError(f"{self.source}: timestep {limit:.6g} of particle ID {int(p.ids[j])} (type {int(p.ptype[j])}, "
+                            f"position {p.pos[j].tolist()}) set by {name} is below MinSizeTimestep = "
+                            f"{self.params['MinSizeTimestep']}")
+        ticks = min(self.timeline.step_ticks(limit), self.max_step_ticks)
+        while self.ti % ticks:
+            ticks //= 2
+        self.timings["timesteps"] += wallclock.perf_counter() - t0
+        return ticks
 
     def _box(self):
         p = self.params
@@ -125,7 +137,7 @@ class Simulation:
     def _make_modules(self):
         modules = []
         for name, switch, target in MODULES:
-            if switch(self.params):
+            if switch(self.params, self.particles.npart):
                 path, cls = target.split(":")
                 modules.append(getattr(importlib.import_module(path), cls)(self))
         return modules
@@ -156,6 +168,19 @@ class Simulation:
                                    init_gas_temp=p["InitGasTemp"], min_gas_temp=p["MinGasTemp"])
         return particles, data
 
+    def _set_up_modules(self):
+        self.time = TimeState(self.timeline, self.ti)
+        self.active = np.arange(self.particles.n, dtype=np.int64)  # global step: all particles
+        self.modules = self._make_modules()
+        for module in self.modules:
+            self.timings[module.name] = 0.0
+        for module in self.modules:
+            module.setup(self)
+        if self.particles.npart[0] > 0 and not any(getattr(m, "evolves_gas", False) for m in self.modules):
+            warnings.warn(f"{self.source}: the ICs hold {int(self.particles.npart[0])} gas particles but no "
+                          "hydrodynamics module is on: they move as collisionless particles with constant "
+                          "InternalEnergy", stacklevel=2)
+
     def _start(self):
         self.particles, _ = self._read_ics()
         self.ti = 0
@@ -163,9 +188,11 @@ class Simulation:
         self.next_output = 0
         self.snapshot_number = 0
         self.wall_used_before = 0.0
+        self._set_up_modules()
         self._write_parameter_files()
         self._open_logs(new=True)
         self._compute_forces()
+        self.step_ticks = self._next_step_ticks()
 
     def _resume(self):
         state = restart.read_restart(self)
@@ -175,7 +202,9 @@ class Simulation:
         self.next_output = state["next_output"]
         self.snapshot_number = state["snapshot_number"]
         self.wall_used_before = state["wall_used"]
-        self._restart_states = state["modules"]
+        self.step_ticks = state["step_ticks"]
+        self._set_up_modules()
+        restart.restore_module_states(self, state["modules"])
         self._write_parameter_files()
         self._open_logs(new=False)
 
@@ -245,10 +274,9 @@ class Simulation:
     def _compute_forces(self):
         p = self.particles
         p.acc[:] = 0.0
-        active = np.arange(p.n, dtype=np.int64)
         for module in self.modules:
             t0 = wallclock.perf_counter()
-            module.compute_forces(self, active)
+            module.compute_forces(self, self.active)
             self.timings[module.name] += wallclock.perf_counter() - t0
 
     def _kick(self, dt):
@@ -256,6 +284,8 @@ class Simulation:
         p = self.particles
         if self.modules:
             p.vel += p.acc * dt
+            for module in self.modules:
+                module.kick(self, self.active, dt)
         self.timings["kick"] += wallclock.perf_counter() - t0
 
     def _drift(self, dt, pos=None):
@@ -267,6 +297,8 @@ class Simulation:
             new = wrap_positions(new, self.boxsize)
         if pos is None:
             p.pos[:] = new
+            for module in self.modules:
+                module.drift(self, dt)
         self.timings["drift"] += wallclock.perf_counter() - t0
         return new
 
@@ -363,6 +395,7 @@ class Simulation:
             self.time.ti = ti_next
             self._compute_forces()
             self._kick(0.5 * dt)
+            self.step_ticks = self._next_step_ticks()
             self.step += 1
             steps_this_run += 1
             self._outputs_until(self.ti, ti_prev, dt)
