@@ -1,0 +1,197 @@
+"""Gravity: Barnes-Hut octree with GADGET's opening criteria, spline softening and Ewald sums.
+
+Public API: ``accelerations`` (tree forces, the same code a run uses) and
+``direct_accelerations`` (the O(N^2) reference). The run plugs in through ``gadgetpy.gravity.module.GravityModule``.
+"""
+import numpy as np
+
+from gadgetpy.errors import UserError
+
+#: default tree parameters: leaf bucket size and target-group size of the walk
+LEAFSIZE = 8
+GROUPSIZE = 32
+#: geometric opening angle used for the first pass of the relative criterion when the caller
+#: gives none (GADGET-4 uses ErrTolTheta for the first step)
+FIRST_PASS_THETA = 0.5
+
+
+def _array_n3(pos):
+    try:
+        pos = np.ascontiguousarray(pos, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"gravity: pos must be a numeric (N,3) array ({exc})") from None
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise UserError(f"gravity: pos must have shape (N,3), got {pos.shape}")
+    if not np.all(np.isfinite(pos)):
+        raise UserError("gravity: pos contains NaN or infinite coordinates")
+    return pos
+
+
+def _per_particle(value, n, name):
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"gravity: {name} must be numeric ({exc})") from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    elif arr.shape != (n,):
+        raise UserError(f"gravity: {name} must be a scalar or have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise UserError(f"gravity: {name} contains NaN or infinite values")
+    if np.any(arr < 0.0):
+        raise UserError(f"gravity: {name} must be >= 0 (got a minimum of {arr.min():g})")
+    return np.ascontiguousarray(arr)
+
+
+def _boxsize(boxsize):
+    if boxsize is None:
+        return None
+    try:
+        L = np.asarray(boxsize, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"gravity: boxsize must be numeric ({exc})") from None
+    if L.ndim == 0:
+        L = np.full(3, float(L))
+    if L.shape != (3,):
+        raise UserError(f"gravity: boxsize must be a scalar or 3 box lengths, got shape {L.shape}")
+    if not np.all(np.isfinite(L)) or np.any(L <= 0.0):
+        raise UserError(f"gravity: boxsize must be positive and finite, got {L.tolist()}")
+    return L
+
+
+def _positive(value, name):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise UserError(f"gravity: {name} must be a number, got {value!r}") from None
+    if not np.isfinite(v) or v <= 0.0:
+        raise UserError(f"gravity: {name} must be positive and finite, got {value!r}")
+    return v
+
+
+def _periodic_args(L):
+    from gadgetpy.gravity import ewald
+
+    if L is None:
+        return False, np.ones(3), np.zeros((2, 2, 2, 4)), 1, 0.0
+    table = ewald.table(L)
+    return True, L, table, table.shape[0] - 1, float(table[0, 0, 0, 3])
+
+
+def _check_bad(nbad):
+    if nbad:
+        raise UserError(
+            f"gravity: {nbad} pairs of particles at the same position with zero softening "
+            "(infinite force): give them a softening > 0 or separate them")
+
+
+def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                active=None, leafsize=LEAFSIZE, groupsize=GROUPSIZE):
+    """Tree accelerations, potentials and interaction counts in the input order (internal).
+
+    hsoft is the spline support (2.8 x the Plummer-equivalent softening), checked arrays;
+    mode 0 geometric (theta), 1 relative (alpha, thetamax, needs aold = previous |a|; with
+    aold None the walk is geometric). active: bool mask of the targets (None: all). Returns
+    acc (N,3), pot (N,), nint (N,) (zero for inactive particles)."""
+    from gadgetpy.gravity.tree import Tree
+    from gadgetpy.gravity.walk import make_groups, tree_walk
+
+    n = pos.shape[0]
+    if n == 0:
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
+    periodic, L, table, en, psi0 = _periodic_args(boxsize)
+    tree = Tree(pos, mass, hsoft, leafsize=leafsize, boxsize=boxsize)
+    o = tree.order
+    act = np.ones(n, dtype=np.bool_) if active is None else np.ascontiguousarray(active[o], dtype=np.bool_)
+    geo = aold is None
+    ao = np.zeros(n) if geo else np.ascontiguousarray(aold, dtype=np.float64)[o]
+    nodegeo = np.ascontiguousarray(np.column_stack((tree.center, tree.length, tree.com, tree.hmax)))
+    groups = make_groups(tree.count, tree.next, groupsize)
+    nchunks = min(len(groups), 256)
+    acc_s, pot_s, nint_s, nbad = tree_walk(
+        tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
+        float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodegeo, tree.mtot,
+        tree.quad, tree.start, tree.count, tree.next, nchunks)
+    _check_bad(nbad)
+    acc = np.empty_like(acc_s)
+    acc[o] = acc_s
+    pot = np.empty_like(pot_s)
+    pot[o] = pot_s
+    nint = np.empty_like(nint_s)
+    nint[o] = nint_s
+    return acc, pot, nint
+
+
+def accelerations(pos, mass, softening, G=1.0, criterion="relative", theta=0.5, errtol=0.0025,
+                  boxsize=None, potential=False, *, thetamax=1.0, return_interactions=False):
+    """Gravitational accelerations of N particles by the tree code a gadgetpy run uses.
+
+    pos        (N,3) positions; in a periodic box they are wrapped into it.
+    mass       scalar or (N,) masses (>= 0).
+    softening  scalar or (N,) Plummer-equivalent softening epsilon (>= 0; 0 is Newtonian).
+               The force is GADGET's cubic-spline softened force with support h = 2.8 epsilon,
+               exactly Newtonian beyond h; a pair uses max(h_i, h_j).
+    G          gravitational constant (code units).
+    criterion  "relative" (GADGET's TypeOfOpeningCriterion 1): a geometric pass with ``theta``
+               gives |a_old|, then the relative pass opens a node when
+               G M l^2 / r^4 > errtol |a_old| (or l / r > thetamax), like GADGET's first step;
+               "geometric" (TypeOfOpeningCriterion 0): open when l / r > theta.
+    theta      opening angle (ErrTolTheta); errtol: ErrTolForceAcc; thetamax: ErrTolThetaMax.
+    boxsize    None (vacuum) or scalar / (3,) box lengths of a periodic box (lengths may differ
+               per axis): nearest image + Ewald correction, like GADGET-2.
+    potential  also return the potential per particle (excluding the self-interaction; in
+               periodic boxes including the particle's own images, G m psi(0)).
+
+    Returns acc (N,3) [, pot (N,)] [, interactions per particle (N,)].
+    Raises gadgetpy.errors.UserError for bad input (naming the argument) and for coincident
+    particles at zero softening.
+    """
+    pos = _array_n3(pos)
+    n = pos.shape[0]
+    m = _per_particle(mass, n, "mass")
+    eps = _per_particle(softening, n, "softening")
+    G = _positive(G, "G")
+    theta = _positive(theta, "theta")
+    thetamax = _positive(thetamax, "thetamax")
+    errtol = _positive(errtol, "errtol")
+    L = _boxsize(boxsize)
+    from gadgetpy.gravity.softening import support_radius
+
+    h = support_radius(eps)
+    if criterion == "geometric":
+        acc, pot, nint = tree_forces(pos, m, h, G, 0, theta, errtol, thetamax, None, L)
+    elif criterion == "relative":
+        acc, pot, nint = tree_forces(pos, m, h, G, 0, theta, errtol, thetamax, None, L)
+        aold = np.sqrt((acc * acc).sum(axis=1))
+        acc, pot, nint = tree_forces(pos, m, h, G, 1, theta, errtol, thetamax, aold, L)
+    else:
+        raise UserError(f"gravity: criterion must be 'relative' or 'geometric', got {criterion!r}")
+    out = (acc,)
+    if potential:
+        out += (pot,)
+    if return_interactions:
+        out += (nint,)
+    return out[0] if len(out) == 1 else out
+
+
+def direct_accelerations(pos, mass, softening, G=1.0, boxsize=None, targets=None, potential=False):
+    """Direct-summation reference (O(N M)): accelerations [and potentials] at ``targets``
+    (indices; None: all particles) from all particles, same softening and Ewald treatment as
+    ``accelerations``. For tests and benchmarks."""
+    from gadgetpy.gravity.direct import direct_sum
+    from gadgetpy.gravity.softening import support_radius
+
+    pos = _array_n3(pos)
+    n = pos.shape[0]
+    m = _per_particle(mass, n, "mass")
+    h = support_radius(_per_particle(softening, n, "softening"))
+    G = _positive(G, "G")
+    L = _boxsize(boxsize)
+    if L is not None:
+        pos = pos - np.floor(pos / L) * L
+        pos = np.where(pos >= L, 0.0, pos)
+    tg = np.arange(n) if targets is None else np.ascontiguousarray(targets, dtype=np.int64)
+    periodic, Lp, table, en, psi0 = _periodic_args(L)
+    acc, pot, nbad = direct_sum(tg, pos, m, h, G, periodic, Lp, table, en, psi0)
+    _check_bad(nbad)
+    return (acc, pot) if potential else acc

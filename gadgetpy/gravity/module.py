@@ -1,0 +1,137 @@
+"""GravityModule: tree gravity plugged into a gadgetpy run (see gadgetpy.modules.Module)."""
+import numpy as np
+
+from gadgetpy.errors import ParameterError
+from gadgetpy.gravity import FIRST_PASS_THETA, tree_forces  # noqa: F401
+from gadgetpy.gravity.softening import support_radius
+from gadgetpy.modules import Module
+
+
+def _get(params, name, default=None):
+    try:
+        value = params[name]
+    except KeyError:
+        return default
+    return default if value is None else value
+
+
+def softening_per_type(params, a, comoving, npart):
+    """Plummer-equivalent softening (code/comoving units) of each particle type, as GADGET-4's
+    set_softenings: comoving runs use min(eps_c a, eps_max_phys) / a, others eps_c."""
+    eps = np.zeros(6)
+    for t in range(6):
+        if npart[t] == 0:
+            continue
+        cls = int(_get(params, f"SofteningClassOfPartType{t}", 1))
+        if not 0 <= cls <= 5:
+            raise ParameterError(f"SofteningClassOfPartType{t} must be 0..5, got {cls}")
+        ec = _get(params, f"SofteningComovingClass{cls}")
+        if ec is None:
+            raise ParameterError(
+                f"SofteningComovingClass{cls} is not set but particle type {t} uses softening class "
+                f"{cls} (SofteningClassOfPartType{t})")
+        ec = float(ec)
+        if ec < 0.0:
+            raise ParameterError(f"SofteningComovingClass{cls} must be >= 0, got {ec}")
+        if comoving:
+            emax = _get(params, f"SofteningMaxPhysClass{cls}")
+            if emax is not None and ec * a > float(emax):
+                ec = float(emax) / a
+        eps[t] = ec
+    return eps
+
+
+class GravityModule(Module):
+    def __init__(self, sim):
+        p = sim.params
+        self.criterion = int(_get(p, "TypeOfOpeningCriterion", 1))
+        if self.criterion not in (0, 1):
+            raise ParameterError(f"TypeOfOpeningCriterion must be 0 or 1, got {self.criterion}")
+        self.theta = float(_get(p, "ErrTolTheta", 0.5))
+        self.thetamax = float(_get(p, "ErrTolThetaMax", 1.0))
+        self.errtol = float(_get(p, "ErrTolForceAcc", 0.005))
+        for key, value in (("ErrTolTheta", self.theta), ("ErrTolThetaMax", self.thetamax),
+                           ("ErrTolForceAcc", self.errtol)):
+            if not value > 0.0:
+                raise ParameterError(f"{key} must be > 0, got {value}")
+        self.want_pot = bool(_get(p, "EVALPOTENTIAL", False)) or bool(_get(p, "OUTPUT_POTENTIAL", False))
+        self.comoving = bool(_get(p, "ComovingIntegrationOn", False))
+        self.name = ("tree gravity (Barnes-Hut octree, quadrupole, "
+                     + ("relative opening criterion)" if self.criterion == 1 else "geometric opening criterion)"))
+        self._aold = None  # |a| of the previous force computation, for the relative criterion
+        self._pot = None
+        self._pot_pos = None
+
+    def setup(self, sim):
+        softening_per_type(sim.params, self._a(sim), self.comoving, sim.particles.npart)  # check now
+        if self.want_pot:
+            sim.particles.allocate("pot")
+
+    @staticmethod
+    def _a(sim):
+        return float(getattr(sim.time, "a", 1.0))
+
+    def _hsoft(self, sim):
+        p = sim.particles
+        eps_t = softening_per_type(sim.params, self._a(sim), self.comoving, p.npart)
+        return support_radius(eps_t[p.ptype.astype(np.int64)])
+
+    def _boxsize(self, sim):
+        L = getattr(sim, "boxsize", None)
+        return None if L is None else np.asarray(L, dtype=np.float64).reshape(3)
+
+    def _forces(self, sim, active_mask):
+        p = sim.particles
+        n = p.n
+        aold = self._aold if (self.criterion == 1 and self._aold is not None and len(self._aold) == n) else None
+        mode = 1 if aold is not None else 0
+        return tree_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
+                           self.errtol, self.thetamax, aold, self._boxsize(sim), active=active_mask)
+
+    def compute_forces(self, sim, active):
+        p = sim.particles
+        n = p.n
+        if n == 0:
+            return
+        active = np.asarray(active, dtype=np.int64)
+        mask = np.zeros(n, dtype=np.bool_)
+        mask[active] = True
+        if self.criterion == 1 and (self._aold is None or len(self._aold) != n):
+            # first step of the relative criterion: a geometric pass provides |a_old| (GADGET)
+            acc0, _, _ = self._forces(sim, None)
+            self._aold = np.sqrt((acc0 ** 2).sum(axis=1))
+        acc, pot, nint = self._forces(sim, None if len(active) == n else mask)
+        p.acc[active] += acc[active]
+        if self._aold is None or len(self._aold) != n:
+            self._aold = np.zeros(n)
+        self._aold[active] = np.sqrt((acc[active] ** 2).sum(axis=1))
+        self.interactions = float(nint[active].mean()) if len(active) else 0.0
+        if len(active) == n:
+            self._pot = pot
+            self._pot_pos = p.pos.copy()
+        else:
+            self._pot = None
+
+    def _potential(self, sim):
+        p = sim.particles
+        if self._pot is not None and self._pot_pos is not None and np.array_equal(self._pot_pos, p.pos):
+            return self._pot
+        if p.n == 0:
+            return np.zeros(0)
+        _, pot, _ = self._forces(sim, None)
+        self._pot = pot
+        self._pot_pos = p.pos.copy()
+        return pot
+
+    def energies(self, sim):
+        p = sim.particles
+        if p.n == 0:
+            return {"potential": 0.0}
+        return {"potential": float(0.5 * np.dot(p.mass, self._potential(sim)))}
+
+    def before_snapshot(self, sim):
+        if self.want_pot and sim.particles.n:
+            sim.particles.allocate("pot")[:] = self._potential(sim)
+
+    def timestep_limit(self, sim, active):
+        return None

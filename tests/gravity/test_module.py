@@ -1,0 +1,73 @@
+"""GravityModule on a fake sim (the core's Simulation is not needed)."""
+import types
+
+import numpy as np
+import pytest
+
+import gadgetpy.gravity as gravity
+from gadgetpy.errors import ParameterError
+from gadgetpy.gravity.module import GravityModule
+from gadgetpy.ic.plummer import make_plummer
+from gadgetpy.particles import Particles
+
+
+def fake_sim(pos, vel, mass, params=None, ptype=1, boxsize=None, a=1.0, G=1.0):
+    npart = np.zeros(6, dtype=np.int64)
+    npart[ptype] = len(mass)
+    p = Particles(npart)
+    p.pos[:] = pos
+    p.vel[:] = vel
+    p.mass[:] = mass
+    p.ids[:] = np.arange(1, len(mass) + 1)
+    prm = {"SELFGRAVITY": True, "TypeOfOpeningCriterion": 1, "ErrTolTheta": 0.5,
+           "ErrTolThetaMax": 1.0, "ErrTolForceAcc": 0.005, "EVALPOTENTIAL": False,
+           "OUTPUT_POTENTIAL": False, f"SofteningClassOfPartType{ptype}": 1,
+           "SofteningComovingClass1": 0.02, "SofteningMaxPhysClass1": 0.02}
+    prm.update(params or {})
+    return types.SimpleNamespace(params=prm, particles=p, units=types.SimpleNamespace(G=G),
+                                 boxsize=boxsize, time=types.SimpleNamespace(a=a, t=0.0))
+
+
+def test_module_adds_forces_and_energy():
+    pos, vel, m = make_plummer(2000, seed=1)
+    sim = fake_sim(pos, vel, m, {"OUTPUT_POTENTIAL": True}, G=2.0)
+    mod = GravityModule(sim)
+    mod.setup(sim)
+    assert "relative" in mod.name
+    sim.particles.acc[:] = 1.0  # the module must add, not overwrite
+    mod.compute_forces(sim, np.arange(2000))
+    ref, pot = gravity.direct_accelerations(pos, m, 0.02, G=2.0, potential=True)
+    err = np.linalg.norm(sim.particles.acc - 1.0 - ref, axis=1) / np.linalg.norm(ref, axis=1)
+    assert np.percentile(err, 99) < 5e-3  # ErrTolForceAcc 0.005
+    e = mod.energies(sim)["potential"]
+    assert e == pytest.approx(0.5 * np.dot(m, pot), rel=1e-3)
+    mod.before_snapshot(sim)
+    assert sim.particles.has("pot") and np.allclose(sim.particles.pot, pot, rtol=1e-2)
+    # second step uses the relative criterion with the stored |a_old|
+    sim.particles.acc[:] = 0.0
+    mod.compute_forces(sim, np.arange(2000))
+    assert mod._aold is not None and np.all(mod._aold > 0)
+
+
+def test_module_active_subset_and_softening_classes():
+    pos, vel, m = make_plummer(1000, seed=2)
+    sim = fake_sim(pos, vel, m, {"SofteningComovingClass1": 0.05, "SofteningMaxPhysClass1": 0.01,
+                                 "ComovingIntegrationOn": 1}, a=0.5)
+    mod = GravityModule(sim)
+    mod.setup(sim)
+    active = np.arange(0, 1000, 3)
+    mod.compute_forces(sim, active)
+    # comoving run: eps = min(0.05 * 0.5, 0.01) / 0.5 = 0.02 (comoving)
+    ref = gravity.direct_accelerations(pos, m, 0.02, targets=active)
+    err = np.linalg.norm(sim.particles.acc[active] - ref, axis=1) / np.linalg.norm(ref, axis=1)
+    assert np.percentile(err, 99) < 5e-3
+    inactive = np.setdiff1d(np.arange(1000), active)
+    assert np.all(sim.particles.acc[inactive] == 0.0)
+
+
+def test_module_missing_softening_is_parameter_error():
+    pos, vel, m = make_plummer(100, seed=2)
+    sim = fake_sim(pos, vel, m, {"SofteningClassOfPartType1": 3})
+    mod = GravityModule(sim)
+    with pytest.raises(ParameterError, match="SofteningComovingClass3"):
+        mod.setup(sim)
