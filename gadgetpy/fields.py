@@ -78,6 +78,14 @@ register(
           doc="specific internal energy"),
     Field("acc", "Acceleration", "f8", 3, ALL_TYPES, length=-1, velocity=2, snapshot=False,
           restart=True, doc="acceleration (kept for the next kick and the relative criterion)"),
+    # time integration (gadgetpy.integrator): the velocity variable ``vel`` is half a step ahead
+    # for particles inside their step; ``vel_pred`` is the velocity at the current time, which
+    # snapshots and energies use.
+    Field("vel_pred", None, "f8", 3, ALL_TYPES, velocity=1, snapshot=False, doc="predicted velocity"),
+    Field("ti_begin", None, "i8", 1, ALL_TYPES, has_units=False, snapshot=False,
+          doc="integer time at which the particle's current step began"),
+    Field("ti_step", None, "i8", 1, ALL_TYPES, has_units=False, snapshot=False,
+          doc="length of the particle's current step in timeline ticks (a power of two)"),
 )
 
 

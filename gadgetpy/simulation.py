@@ -3,11 +3,15 @@
     sim = Simulation.from_file("params.yml")      # or Simulation(ParameterSet)
     sim.run()
 
-Step skeleton (a global step of MaxSizeTimestep for now; hierarchical bins come later):
+Step skeleton (GADGET's kick-drift-kick with hierarchical power-of-two timestep bins, see
+gadgetpy.integrator):
 
-    forces at the start; snapshot(s) due at TimeBegin hold the ICs as read
-    repeat: half kick -> drift (outputs inside the step are written from drifted/predicted
-            particles) -> forces from every active module -> half kick -> logs, restart files
+    start: forces for all, timesteps, first half kick; snapshots due at TimeBegin hold the ICs
+    repeat: next sync point = the earliest end of a step (or an output time)
+            drift everybody there (positions; predicted velocities and module variables)
+            active = particles whose step ends now: forces from every module, second half
+            kick, new timesteps (each module's criterion), first half kick
+            snapshots due now, logs, restart files
 
 A module that the parameters do not switch on is never imported (see ``MODULES``).
 """
@@ -22,6 +26,7 @@ import numpy as np
 
 from gadgetpy import __version__
 from gadgetpy.errors import ParameterError, UserError
+from gadgetpy.integrator import Integrator, hms
 from gadgetpy.io import formats, restart
 from gadgetpy.io.atomic import AtomicFiles
 from gadgetpy.io.ics import load_particles, snapshot_data, wrap_positions
@@ -66,8 +71,9 @@ class Simulation:
         self.gamma = params["GAMMA"]
         self.output_dir = params["OutputDir"]
         self._prepare_output_dir()
-        self.timeline = Timeline(params["TimeBegin"], params["TimeMax"], comoving=False)
-        self.max_step_ticks = self.timeline.step_ticks(params["MaxSizeTimestep"])
+        self.comoving = bool(params["ComovingIntegrationOn"])
+        self.timeline = Timeline(params["TimeBegin"], params["TimeMax"], comoving=self.comoving)
+        self.integrator = Integrator.from_params(self.timeline, params, self.units)
         self.outputs = output_ticks(self.timeline, params, self.source)
         self.timings = {"drift": 0.0, "kick": 0.0, "timesteps": 0.0, "snapshot": 0.0, "restart": 0.0}
         if restart_run:
@@ -89,41 +95,15 @@ class Simulation:
         p = self.params
         if p["TimeMax"] <= p["TimeBegin"]:
             raise ParameterError(f"{self.source}: TimeMax = {p['TimeMax']} must be after TimeBegin = {p['TimeBegin']}")
-        if p["ComovingIntegrationOn"]:
-            raise ParameterError(f"{self.source}: ComovingIntegrationOn = 1: comoving integration is not in this "
-                                 "version of gadgetpy yet")
+        if p["ComovingIntegrationOn"] and not 0 < p["TimeBegin"] < p["TimeMax"] <= 1e3:
+            raise ParameterError(f"{self.source}: ComovingIntegrationOn = 1 needs scale factors 0 < TimeBegin = "
+                                 f"{p['TimeBegin']} < TimeMax = {p['TimeMax']}")
         if "." in p["SnapshotFileBase"] or "/" in p["SnapshotFileBase"]:
             raise ParameterError(f"{self.source}: SnapshotFileBase = {p['SnapshotFileBase']!r} must not contain '.' or "
                                  "'/' (yt and pynbody cut file names at the first dot)")
         if p["MinSizeTimestep"] > p["MaxSizeTimestep"]:
             raise ParameterError(f"{self.source}: MinSizeTimestep = {p['MinSizeTimestep']} is larger than "
                                  f"MaxSizeTimestep = {p['MaxSizeTimestep']}")
-
-    def _next_step_ticks(self):
-        """The global step: MaxSizeTimestep or the smallest step any module allows, as a power of
-        two of timeline ticks on which the current time lies (so that steps nest as GADGET's do)."""
-        t0 = wallclock.perf_counter()
-        p = self.particles
-        active = self.active
-        dt_max = self.max_step_ticks * self.timeline.interval
-        limit, who = dt_max, "MaxSizeTimestep"
-        for module in self.modules:
-            dts = module.timestep_limit(self, active)
-            if dts is not None and len(dts):
-                i = int(np.argmin(dts))
-                if dts[i] < limit:
-                    limit, who = float(dts[i]), (module.name, i)
-        if limit < self.params["MinSizeTimestep"] or limit <= 0 or not math.isfinite(limit):
-            name, i = who
-            j = active[i]
-            raise UserError(f"{self.source}: timestep {limit:.6g} of particle ID {int(p.ids[j])} (type {int(p.ptype[j])}, "
-                            f"position {p.pos[j].tolist()}) set by {name} is below MinSizeTimestep = "
-                            f"{self.params['MinSizeTimestep']}")
-        ticks = min(self.timeline.step_ticks(limit), self.max_step_ticks)
-        while self.ti % ticks:
-            ticks //= 2
-        self.timings["timesteps"] += wallclock.perf_counter() - t0
-        return ticks
 
     def _box(self):
         p = self.params
@@ -166,11 +146,16 @@ class Simulation:
         source = path
         particles = load_particles(data, source, box=self.boxsize, units=self.units, gamma=self.gamma,
                                    init_gas_temp=p["InitGasTemp"], min_gas_temp=p["MinGasTemp"])
+        if self.comoving:
+            # snapshots hold sqrt(a) dx/dt; the code evolves the canonical momentum a^2 dx/dt
+            particles.vel *= self.timeline.time_begin**1.5
+        for name in ("vel_pred", "ti_begin", "ti_step"):
+            particles.allocate(name)
         return particles, data
 
     def _set_up_modules(self):
         self.time = TimeState(self.timeline, self.ti)
-        self.active = np.arange(self.particles.n, dtype=np.int64)  # global step: all particles
+        self.active = np.arange(self.particles.n, dtype=np.int64)
         self.modules = self._make_modules()
         for module in self.modules:
             self.timings[module.name] = 0.0
@@ -191,8 +176,11 @@ class Simulation:
         self._set_up_modules()
         self._write_parameter_files()
         self._open_logs(new=True)
+        p = self.particles
+        p.vel_pred[:] = p.vel
         self._compute_forces()
-        self.step_ticks = self._next_step_ticks()
+        self._assign_timesteps()
+        self._half_kick_forward()
 
     def _resume(self):
         state = restart.read_restart(self)
@@ -202,8 +190,8 @@ class Simulation:
         self.next_output = state["next_output"]
         self.snapshot_number = state["snapshot_number"]
         self.wall_used_before = state["wall_used"]
-        self.step_ticks = state["step_ticks"]
         self._set_up_modules()
+        self.active = state["active"]
         restart.restore_module_states(self, state["modules"])
         self._write_parameter_files()
         self._open_logs(new=False)
@@ -251,7 +239,8 @@ class Simulation:
 
     def energies(self):
         p = self.particles
-        kinetic = 0.5 * float(np.sum(p.mass * np.einsum("ij,ij->i", p.vel, p.vel)))
+        v = p.vel_pred / self.time.a if self.comoving else p.vel_pred  # peculiar velocity
+        kinetic = 0.5 * float(np.sum(p.mass * np.einsum("ij,ij->i", v, v)))
         thermal = float(np.sum(p.of_type(0, "mass") * p.u)) if p.npart[0] else 0.0
         parts = {"kinetic": kinetic, "thermal": thermal}
         for module in self.modules:
@@ -273,34 +262,77 @@ class Simulation:
     # ------------------------------------------------------------------------ physics
     def _compute_forces(self):
         p = self.particles
-        p.acc[:] = 0.0
+        p.acc[self.active] = 0.0
         for module in self.modules:
             t0 = wallclock.perf_counter()
             module.compute_forces(self, self.active)
             self.timings[module.name] += wallclock.perf_counter() - t0
 
-    def _kick(self, dt):
+    def _kick(self, active, ti0, ti1):
+        """Kick the active particles from ti0 to ti1 (arrays aligned with ``active``)."""
         t0 = wallclock.perf_counter()
-        p = self.particles
         if self.modules:
-            p.vel += p.acc * dt
+            p = self.particles
+            factor = self.integrator.per_particle("kick", ti0, ti1)
+            p.vel[active] += p.acc[active] * factor[:, None]
+            dt = factor if not self.comoving else self.integrator.per_particle("time", ti0, ti1)
             for module in self.modules:
-                module.kick(self, self.active, dt)
+                module.kick(self, active, dt)
         self.timings["kick"] += wallclock.perf_counter() - t0
 
-    def _drift(self, dt, pos=None):
-        """Positions drifted by dt with the current velocities (into ``pos`` if given)."""
+    def _half_kick_forward(self):
+        p, a = self.particles, self.active
+        self._kick(a, p.ti_begin[a], p.ti_begin[a] + p.ti_step[a] // 2)
+
+    def _half_kick_to_now(self):
+        p, a = self.particles, self.active
+        self._kick(a, p.ti_begin[a] + p.ti_step[a] // 2, np.full(len(a), self.ti, dtype=np.int64))
+        p.vel_pred[a] = p.vel[a]
+
+    def _drift(self, ti0, ti1):
+        """Everybody to ti1: positions with the velocity variable (leapfrog), predicted
+        velocities with the accelerations, module variables by their own drift."""
         t0 = wallclock.perf_counter()
         p = self.particles
-        new = p.pos + p.vel * dt
+        p.pos += p.vel * self.integrator.drift_factor(ti0, ti1)
         if self.boxsize is not None:
-            new = wrap_positions(new, self.boxsize)
-        if pos is None:
-            p.pos[:] = new
+            p.pos[:] = wrap_positions(p.pos, self.boxsize)
+        if self.modules:
+            p.vel_pred += p.acc * self.integrator.kick_factor(ti0, ti1)
+            dt = self.integrator.time_interval(ti0, ti1)
             for module in self.modules:
                 module.drift(self, dt)
         self.timings["drift"] += wallclock.perf_counter() - t0
-        return new
+
+    def _assign_timesteps(self):
+        """New steps for the active particles: the smallest of MaxSizeTimestep and every module's
+        criterion, as a power of two of ticks on which the current time lies."""
+        t0 = wallclock.perf_counter()
+        p, active = self.particles, self.active
+        limit = np.full(len(active), np.inf)
+        source = np.full(len(active), -1, dtype=np.int64)
+        for k, module in enumerate(self.modules):
+            dts = module.timestep_limit(self, active)
+            if dts is not None:
+                dts = np.asarray(dts, dtype=np.float64)
+                smaller = dts < limit
+                limit[smaller] = dts[smaller]
+                source[smaller] = k
+        ticks = self.integrator.ticks_for(limit, self.ti, self.time.a)
+        ticks = Integrator.align(ticks, self.ti)
+        step = ticks * self.timeline.interval  # in the time variable (d ln a if comoving)
+        too_small = (ticks == 0) | (step < self.params["MinSizeTimestep"])
+        if too_small.any():
+            i = int(np.flatnonzero(too_small)[0])
+            j = int(active[i])
+            who = self.modules[source[i]].name if source[i] >= 0 else "MaxSizeTimestep"
+            raise UserError(f"{self.source}: the timestep of particle ID {int(p.ids[j])} (type {int(p.ptype[j])}, "
+                            f"position {p.pos[j].tolist()}) would be {limit[i]:.6g}, set by {who}, below "
+                            f"MinSizeTimestep = {self.params['MinSizeTimestep']} (or one tick of the timeline, "
+                            f"{self.timeline.interval:.3g}) at time {self.time.t:.8g}; the run stops")
+        p.ti_begin[active] = self.ti
+        p.ti_step[active] = ticks
+        self.timings["timesteps"] += wallclock.perf_counter() - t0
 
     # ------------------------------------------------------------------------ outputs
     def snapshot_path(self, number):
@@ -313,7 +345,7 @@ class Simulation:
         return os.path.join(self.output_dir, f"{base}_{number:03d}.hdf5")
 
     def header(self, t):
-        h = {"Time": t, "Redshift": 0.0, "BoxSize": self.params["BoxSize"] if self.boxsize is not None else 0.0,
+        h = {"Time": t, "Redshift": 1.0 / t - 1.0 if self.comoving else 0.0, "BoxSize": self.params["BoxSize"] if self.boxsize is not None else 0.0,
              "GadgetpyVersion": __version__,
              "Schemes": "; ".join(m.name for m in self.modules) or "none (ballistic)",
              "Kernel": getattr(self, "kernel_name", "none"),
@@ -333,11 +365,14 @@ class Simulation:
         config = {k: v for k, v in used.items() if loader.registry()[k].kind == "config" and v not in (False, 0)}
         return parameters, config
 
-    def write_snapshot(self, t, particles=None):
+    def write_snapshot(self, t):
         t0 = wallclock.perf_counter()
         for module in self.modules:
             module.before_snapshot(self)
-        p = particles if particles is not None else self.particles
+        import copy
+
+        p = copy.copy(self.particles)  # shallow: only the velocity array is replaced
+        p.vel = self.particles.vel_pred / self.time.a**1.5 if self.comoving else self.particles.vel_pred
         parameters, config = self.snapshot_parameters()
         data = snapshot_data(p, self.header(t), parameters, config, double=self.params["OUTPUT_IN_DOUBLEPRECISION"],
                              long_ids=self.params["IDS_64BIT"])
@@ -347,27 +382,19 @@ class Simulation:
         self.snapshot_number += 1
         self.timings["snapshot"] += wallclock.perf_counter() - t0
 
-    def _outputs_until(self, ti_end, ti_step_start, dt_step):
-        """Write every snapshot due in (current, ti_end]; those inside the step get positions
-        drifted from the step's start and velocities predicted with the start's acceleration."""
-        while self.next_output < len(self.outputs) and self.outputs[self.next_output] <= ti_end:
-            ti_out = int(self.outputs[self.next_output])
-            if ti_out == self.ti:
-                self.write_snapshot(self.timeline.time(ti_out))
-            else:
-                self.write_snapshot(self.timeline.time(ti_out), self._predicted(ti_step_start, ti_out, dt_step))
+    def _outputs_due(self):
+        """Write the snapshots due at the current time (a sync point: everybody is drifted here and
+        vel_pred holds each particle's velocity now)."""
+        while self.next_output < len(self.outputs) and self.outputs[self.next_output] <= self.ti:
+            self.write_snapshot(self.time.t)
             self.next_output += 1
 
-    def _predicted(self, ti_start, ti_out, dt_step):
-        """A copy of the particles at ti_out inside a step that started at ti_start (after its
-        first half kick): x = x0 + v_half (t - t0); v = v_half + a (t - t0 - dt/2)."""
-        import copy
-
-        p = copy.copy(self.particles)
-        tau = self.timeline.dt(ti_start, ti_out)
-        p.pos = self._drift(tau, pos=True)
-        p.vel = self.particles.vel + self.particles.acc * (tau - 0.5 * dt_step) if self.modules else self.particles.vel
-        return p
+    def _next_sync_point(self):
+        p = self.particles
+        ti_next = int((p.ti_begin + p.ti_step).min()) if p.n else TIMEBASE
+        if self.next_output < len(self.outputs):
+            ti_next = min(ti_next, int(self.outputs[self.next_output]))
+        return min(ti_next, TIMEBASE)
 
     # ------------------------------------------------------------------------ loop
     def wall_used(self):
@@ -375,7 +402,7 @@ class Simulation:
 
     def run(self):
         """Run to TimeMax (or to a stop: --steps, TimeLimitCPU). Returns 'finished' or 'stopped'."""
-        self._outputs_until(self.ti, self.ti, 0.0)  # snapshots due at the start
+        self._outputs_due()  # snapshots due at the start
         if self.last_statistics_ti is None and self.step == 0:
             self._log_energy()
             self.last_statistics_ti = self.ti
@@ -383,32 +410,36 @@ class Simulation:
         steps_this_run = 0
         reporter = Progress(self) if self.progress else None
         status = "finished"
+        p = self.particles
         while self.ti < TIMEBASE:
             step_start = wallclock.perf_counter()
-            ti_next = min(self.ti + self.step_ticks, TIMEBASE)
-            dt = self.timeline.dt(self.ti, ti_next)
-            self._kick(0.5 * dt)
-            self._outputs_until(ti_next - 1, self.ti, dt)
-            self._drift(dt)
+            ti_next = self._next_sync_point()
             ti_prev = self.ti
+            self._drift(self.ti, ti_next)
             self.ti = ti_next
             self.time.ti = ti_next
-            self._compute_forces()
-            self._kick(0.5 * dt)
-            self.step_ticks = self._next_step_ticks()
-            self.step += 1
-            steps_this_run += 1
-            self._outputs_until(self.ti, ti_prev, dt)
+            self.active = np.flatnonzero(p.ti_begin + p.ti_step == self.ti)
+            if len(self.active):
+                self._compute_forces()
+                self._half_kick_to_now()
+                self._assign_timesteps()
+                self._half_kick_forward()
+                self.step += 1
+                steps_this_run += 1
+            self._outputs_due()
             if self._statistics_due():
                 self._log_energy()
                 self.last_statistics_ti = self.ti
-            wall_step = wallclock.perf_counter() - step_start
-            self.info_log.write(f"Sync-Point {self.step}, Time: {self.time.t:.17g}, Systemstep: {dt:.17g}\n")
-            self.timings_log.write(f"{self.step} {self.time.t:.10g} {dt:.6g} {wall_step:.6g} "
-                                   + " ".join(f"{v:.6g}" for v in self.timings.values()) + "\n")
-            if reporter:
-                reporter.update(dt)
+            dt = self.timeline.time(self.ti) - self.timeline.time(ti_prev)
             self.last_dt = dt
+            if len(self.active):
+                wall_step = wallclock.perf_counter() - step_start
+                self.info_log.write(f"Sync-Point {self.step}, Time: {self.time.t:.17g}, Systemstep: {dt:.17g}, "
+                                    f"active: {len(self.active)}\n")
+                self.timings_log.write(f"{self.step} {self.time.t:.10g} {dt:.6g} {wall_step:.6g} "
+                                       + " ".join(f"{v:.6g}" for v in self.timings.values()) + "\n")
+                if reporter:
+                    reporter.update(dt)
             if self.ti >= TIMEBASE:
                 break
             if self.max_steps is not None and steps_this_run >= self.max_steps:
@@ -488,7 +519,7 @@ class Progress:
         eta = elapsed / done * (1 - done) if done > 0 else math.inf
         rate = (sim.step) / elapsed if elapsed > 0 else 0.0
         line = (f"step {sim.step:7d}  t = {sim.time.t:.6g}  dt = {dt:.3g}  {100 * done:5.1f}%  "
-                f"{rate:.3g} steps/s  ETA {_hms(eta)}")
+                f"{rate:.3g} steps/s  ETA {hms(eta)}")
         print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
 
     def done(self, status):
@@ -497,13 +528,6 @@ class Progress:
             print(file=sys.stderr)
         print(f"gadgetpy: {status} at step {self.sim.step}, t = {self.sim.time.t:.6g}, "
               f"{self.sim.snapshot_number} snapshots in {self.sim.output_dir}", file=sys.stderr)
-
-
-def _hms(seconds):
-    if not math.isfinite(seconds):
-        return "--:--:--"
-    s = int(seconds)
-    return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
 def run(paramfile, config=None, restart_run=False, max_steps=None, progress=True):

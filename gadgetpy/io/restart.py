@@ -34,12 +34,12 @@ def write_restart(sim, rank=0):
         with h5py.File(tmp, "w") as f:
             f.attrs["ti"] = np.int64(sim.ti)
             f.attrs["step"] = np.int64(sim.step)
-            f.attrs["step_ticks"] = np.int64(sim.step_ticks)
             f.attrs["next_output"] = np.int64(sim.next_output)
             f.attrs["snapshot_number"] = np.int64(sim.snapshot_number)
             f.attrs["wall_used"] = np.float64(sim.wall_used())
             for key in TIMELINE_KEYS:
                 f.attrs[key] = sim.params[key]
+            f.create_dataset("active", data=sim.active)
             group = f.create_group("particles")
             group.attrs["npart"] = p.npart
             for name in p.field_names():
@@ -76,7 +76,7 @@ def read_restart(sim, rank=0):
             p.allocate(name)
             getattr(p, name)[...] = dset[...]
         modules = {name: {k: d[...] for k, d in g.items()} for name, g in f["modules"].items()}
-        return {"particles": p, "ti": int(f.attrs["ti"]), "step": int(f.attrs["step"]), "step_ticks": int(f.attrs["step_ticks"]),
+        return {"particles": p, "ti": int(f.attrs["ti"]), "step": int(f.attrs["step"]), "active": f["active"][...],
                 "next_output": int(f.attrs["next_output"]), "snapshot_number": int(f.attrs["snapshot_number"]),
                 "wall_used": float(f.attrs["wall_used"]), "modules": modules}
 

@@ -1,0 +1,110 @@
+"""Time integration: kick and drift factors on the integer timeline, and timestep bins.
+
+Every particle has a step of ``ti_step`` ticks (a power of two, at most the MaxSizeTimestep
+bin) that began at ``ti_begin``; it is active when ``ti_begin + ti_step`` is the current time.
+Steps nest: a particle may only move to a longer step at a time that the longer step divides,
+as in GADGET. Kick-drift-kick leapfrog: active particles get the second half kick of the step
+that ends and the first half kick of the next; everybody is drifted to every sync point.
+
+Non-comoving runs: drift and kick factors are the time intervals. Comoving runs (time variable
+ln a): drift = int dt / a^2 and gravity kick = int dt / a (gadgetpy.cosmology); timestep limits
+that modules give in physical time are turned into d ln a = H(a) dt.
+"""
+import math
+
+import numpy as np
+
+from gadgetpy.cosmology import Cosmology
+
+
+class Integrator:
+    def __init__(self, timeline, max_step_ticks, cosmology=None):
+        self.timeline = timeline
+        self.max_step_ticks = int(max_step_ticks)
+        self.cosmology = cosmology
+        self.comoving = timeline.comoving
+        self._cache = {}
+
+    @classmethod
+    def from_params(cls, timeline, params, units):
+        max_ticks = timeline.step_ticks(params["MaxSizeTimestep"])
+        cosmology = Cosmology.from_params(params, units) if timeline.comoving else None
+        return cls(timeline, max_ticks, cosmology)
+
+    # ------------------------------------------------------------------- factors
+    def _factor(self, kind, ti0, ti1):
+        if not self.comoving:
+            return (ti1 - ti0) * self.timeline.interval
+        key = (kind, ti0, ti1)
+        value = self._cache.get(key)
+        if value is None:
+            a0, a1 = self.timeline.time(ti0), self.timeline.time(ti1)
+            c = self.cosmology
+            value = {"drift": c.drift_factor, "kick": c.gravkick_factor, "time": c.cosmic_time}[kind](a0, a1)
+            if len(self._cache) > 100_000:
+                self._cache.clear()
+            self._cache[key] = value
+        return value
+
+    def drift_factor(self, ti0, ti1):
+        """Multiplies the velocity variable in a drift from ti0 to ti1."""
+        return self._factor("drift", ti0, ti1)
+
+    def kick_factor(self, ti0, ti1):
+        """Multiplies the acceleration in a kick from ti0 to ti1 (signed: ti1 < ti0 kicks back)."""
+        return self._factor("kick", ti0, ti1)
+
+    def time_interval(self, ti0, ti1):
+        """Physical (cosmic) time from ti0 to ti1."""
+        return self._factor("time", ti0, ti1)
+
+    def per_particle(self, kind, ti0, ti1):
+        """Factors for arrays of start and end ticks (computed once per distinct pair)."""
+        ti0 = np.asarray(ti0, dtype=np.int64)
+        ti1 = np.asarray(ti1, dtype=np.int64)
+        pairs, inverse = np.unique(np.stack([ti0, ti1]), axis=1, return_inverse=True)
+        values = np.array([self._factor(kind, int(a), int(b)) for a, b in pairs.T], dtype=np.float64)
+        return values[inverse.ravel()]
+
+    # ------------------------------------------------------------------- bins
+    def ticks_for(self, dt, ti_now, a=1.0):
+        """Power-of-two step in ticks for each particle's largest allowed physical step ``dt``,
+        at most the MaxSizeTimestep bin (0 where the step is below one tick)."""
+        dt = np.asarray(dt, dtype=np.float64)
+        if self.comoving:
+            dt = dt * float(self.cosmology.H(a))  # d ln a
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ticks = np.floor(np.minimum(dt / self.timeline.interval, float(self.max_step_ticks)))
+        ticks = np.where(np.isfinite(ticks), ticks, float(self.max_step_ticks)).astype(np.int64)
+        ticks = np.maximum(ticks, 0)
+        # round down to a power of two: 2^floor(log2(ticks))
+        powers = np.zeros_like(ticks)
+        positive = ticks > 0
+        powers[positive] = np.left_shift(1, np.floor(np.log2(ticks[positive])).astype(np.int64))
+        # log2 rounding can overshoot for huge values near powers of two; fix exactly
+        too_big = powers > ticks
+        powers[too_big] >>= 1
+        return powers
+
+    @staticmethod
+    def align(ticks, ti_now):
+        """Largest step not above ``ticks`` that the current time is a multiple of, so that steps
+        nest as GADGET's do (a particle moves to a longer step only where that step begins)."""
+        ticks = ticks.copy()
+        while True:
+            bad = (ticks > 1) & (ti_now % np.maximum(ticks, 1) != 0)
+            if not bad.any():
+                return ticks
+            ticks[bad] >>= 1
+
+
+def bin_of(ticks):
+    """Timestep bin (log2 of the step in ticks) for reporting."""
+    return np.where(ticks > 0, np.floor(np.log2(np.maximum(ticks, 1))).astype(np.int64), -1)
+
+
+def hms(seconds):
+    if not math.isfinite(seconds):
+        return "--:--:--"
+    s = int(seconds)
+    return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
