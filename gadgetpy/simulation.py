@@ -180,6 +180,7 @@ class Simulation:
         p.vel_pred[:] = p.vel
         self._compute_forces()
         self._assign_timesteps()
+        self._limit_timesteps()
         self._half_kick_forward()
 
     def _resume(self):
@@ -319,6 +320,12 @@ class Simulation:
                 limit[smaller] = dts[smaller]
                 source[smaller] = k
         ticks = self.integrator.ticks_for(limit, self.ti, self.time.a)
+        # synchronisation at output times: no step may straddle the next output, so that every
+        # particle is active there and the snapshot holds a synchronised leapfrog state
+        k = int(np.searchsorted(self.outputs, self.ti, side="right"))
+        if k < len(self.outputs):
+            room = int(self.outputs[k]) - self.ti
+            ticks = np.minimum(ticks, 1 << (room.bit_length() - 1))
         ticks = Integrator.align(ticks, self.ti)
         step = ticks * self.timeline.interval  # in the time variable (d ln a if comoving)
         too_small = (ticks == 0) | (step < self.params["MinSizeTimestep"])
@@ -382,9 +389,17 @@ class Simulation:
         self.snapshot_number += 1
         self.timings["snapshot"] += wallclock.perf_counter() - t0
 
+    def _limit_timesteps(self):
+        if self.params["TimestepLimiter"] and self.particles.npart[0] and hasattr(self.particles, "hsml"):
+            t0 = wallclock.perf_counter()
+            from gadgetpy.limiter import limit_timesteps
+
+            self.woken = limit_timesteps(self, self.params["TimestepLimiterFactor"])
+            self.timings["timesteps"] += wallclock.perf_counter() - t0
+
     def _outputs_due(self):
-        """Write the snapshots due at the current time (a sync point: everybody is drifted here and
-        vel_pred holds each particle's velocity now)."""
+        """Write the snapshots due at the current time: a sync point where every particle's step
+        ends (steps are cut to end at output times), so positions and velocities are synchronised."""
         while self.next_output < len(self.outputs) and self.outputs[self.next_output] <= self.ti:
             self.write_snapshot(self.time.t)
             self.next_output += 1
@@ -392,7 +407,7 @@ class Simulation:
     def _next_sync_point(self):
         p = self.particles
         ti_next = int((p.ti_begin + p.ti_step).min()) if p.n else TIMEBASE
-        if self.next_output < len(self.outputs):
+        if self.next_output < len(self.outputs):  # with no particles, outputs still happen
             ti_next = min(ti_next, int(self.outputs[self.next_output]))
         return min(ti_next, TIMEBASE)
 
@@ -423,6 +438,7 @@ class Simulation:
                 self._compute_forces()
                 self._half_kick_to_now()
                 self._assign_timesteps()
+                self._limit_timesteps()
                 self._half_kick_forward()
                 self.step += 1
                 steps_this_run += 1

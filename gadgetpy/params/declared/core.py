@@ -43,6 +43,12 @@ declare(
     # --- timesteps
     Param("MaxSizeTimestep", float, None, "code time (d ln a if comoving)", "largest timestep (the global "
           "step until hierarchical steps land)", CORE, required=True, minimum=0.0),
+    Param("ErrTolIntAccuracy", float, 0.025, "", "accuracy of the gravitational timestep criterion "
+          "dt = sqrt(2 ErrTolIntAccuracy eps / |a|)", "timestep", minimum=0.0),
+    Param("TimestepLimiter", bool, True, "", "gadgetpy: neighbour timestep limiter with wake-up for SPH "
+          "(Saitoh & Makino 2009; Durier & Dalla Vecchia 2012)", "timestep"),
+    Param("TimestepLimiterFactor", int, 4, "", "gadgetpy: largest ratio of a gas particle's step to its "
+          "neighbours' shortest step (a power of two)", "timestep", choices=(2, 4, 8, 16)),
     Param("MinSizeTimestep", float, 0.0, "code time (d ln a if comoving)", "smallest allowed timestep", CORE,
           minimum=0.0),
     # --- units
