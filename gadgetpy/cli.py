@@ -106,6 +106,7 @@ def cmd_info(args):
         listing = ", ".join(f"{name}{'' if a.ndim == 1 else 'x' + str(a.shape[1])}:{a.dtype.str[1:]}"
                             for name, a in sets.items())
         print(f"  {t:>4} {data.npart()[t]:>12} {mass:>24}  {listing}")
+    _describe_datasets(data)
     if args.check:
         box = None
         if h["BoxSize"] > 0:
@@ -123,6 +124,33 @@ def cmd_info(args):
         print(f"{args.file}: OK, a run would accept it" + (" (periodic box checks with BoxSize "
                                                             f"{box.tolist()})" if box is not None else ""))
     return 0
+
+
+def _describe_datasets(data):
+    """One line per dataset name: its meaning and units, from the field table."""
+    from gadgetpy import fields as fieldtable
+
+    names = sorted({name for sets in data.particles.values() for name in sets})
+    units = [data.parameters.get(k) for k in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s")]
+    comoving = int(data.parameters.get("ComovingIntegrationOn", 0)) == 1
+    print("  datasets:")
+    for name in names:
+        field = fieldtable.by_dataset(name)
+        if field is None:
+            print(f"    {name:24} (not a gadgetpy field; carried through conversions)")
+            continue
+        if not field.has_units:
+            unit = "dimensionless"
+        else:
+            powers = " ".join(f"{sym}^{e}" for sym, e in (("L", field.length), ("M", field.mass),
+                                                          ("V", field.velocity)) if e)
+            unit = f"code {powers or '1'}"
+            if all(u is not None for u in units):
+                to_cgs = units[0]**field.length * units[1]**field.mass * units[2]**field.velocity
+                unit += f" = {to_cgs:.6g} cgs"
+            if comoving and (field.a_scaling or field.h_scaling):
+                unit += f", times a^{field.a_scaling:g} h^{field.h_scaling:g}"
+        print(f"    {name:24} {field.doc}; {unit}")
 
 
 # ----------------------------------------------------------------------------------- params

@@ -196,3 +196,28 @@ def test_demo_command_runs_end_to_end(tmp_path):
     assert len(snaps) >= 2
     info = run_cli("info", snaps[-1], "--check")
     assert info.returncode == 0 and "OK" in info.stdout
+
+
+def test_init_gas_temp_sets_the_energy_of_gas_without_one(tmp_path):
+    """GADGET-4's rule: u = k T / ((gamma - 1) mu m_p), mu = 4 / (1 + 3 X) (neutral) at or below
+    1e4 K, 4 / (8 - 5 (1 - X)) (ionised) above; X = 0.76."""
+    from gadgetpy import units as u
+
+    rng = np.random.default_rng(1)
+    n = 20
+    sets = {"Coordinates": rng.uniform(0, 1, (n, 3)), "Velocities": np.zeros((n, 3)),
+            "ParticleIDs": np.arange(1, n + 1, dtype=np.uint64)}
+    write_hdf5_ics_independently(tmp_path / "ics.hdf5", {0: sets}, mass_table=[1.0, 0, 0, 0, 0, 0])
+    for temperature, mu in ((1.0e4, 4 / (1 + 3 * 0.76)), (1.0e6, 4 / (8 - 5 * 0.24))):
+        out = tmp_path / f"out{int(temperature)}"
+        params = write_params(tmp_path / "p.yml", InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(out),
+                              TimeBegin=0.0, TimeMax=1.0, TimeBetSnapshot=1.0, MaxSizeTimestep=0.5,
+                              InitGasTemp=temperature, OUTPUT_IN_DOUBLEPRECISION=True, HydrodynamicsOn=0,
+                              UnitLength_in_cm=3.085678e21,
+                              UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5)
+        with pytest.warns(UserWarning, match="no hydrodynamics module"):
+            Simulation.from_file(params, progress=False).run()
+        with h5py.File(out / "snapshot_000.hdf5", "r") as f:
+            energy = f["PartType0/InternalEnergy"][...]
+        expected = u.BOLTZMANN * temperature / ((5 / 3 - 1) * mu * u.PROTONMASS) / 1e10
+        np.testing.assert_allclose(energy, expected, rtol=1e-14)

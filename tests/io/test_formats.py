@@ -121,7 +121,7 @@ def _run_scene(tmp_path, nfiles=1):
 
     params = write_params(tmp_path / "p.yml", InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"),
                           TimeBegin=0.0, TimeMax=0.5, TimeBetSnapshot=0.5, MaxSizeTimestep=0.1, BoxSize=100.0,
-                          PERIODIC=True, NumFilesPerSnapshot=nfiles, UnitLength_in_cm=3.085678e21,
+                          PERIODIC=True, NumFilesPerSnapshot=nfiles, HydrodynamicsOn=0, UnitLength_in_cm=3.085678e21,
                           UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5, HubbleParam=0.7, OmegaLambda=0.7,
                           Omega0=0.3)
     assert run_cli("run", params, "--quiet").returncode == 0

@@ -67,6 +67,8 @@ declare(
           CORE, minimum=0.0),
     # --- box
     Param("BoxSize", float, 0.0, "code length (comoving)", "side of the periodic box", CORE, minimum=0.0),
+    Param("HydrodynamicsOn", int, 1, "", "gadgetpy: 1 evolves gas (type 0) with SPH, as GADGET always does; "
+          "0 moves gas particles as collisionless tracers with constant InternalEnergy", CORE, choices=(0, 1)),
     # --- gas, needed by the I/O of any run with gas
     Param("InitGasTemp", float, 0.0, "K", "initial gas temperature when the ICs have no InternalEnergy", CORE,
           minimum=0.0),
