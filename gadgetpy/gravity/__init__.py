@@ -105,13 +105,14 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     act = np.ones(n, dtype=np.bool_) if active is None else np.ascontiguousarray(active[o], dtype=np.bool_)
     geo = aold is None
     ao = np.zeros(n) if geo else np.ascontiguousarray(aold, dtype=np.float64)[o]
-    nodegeo = np.ascontiguousarray(np.column_stack((tree.center, tree.length, tree.com, tree.hmax)))
+    nodes = np.ascontiguousarray(np.column_stack((tree.center, tree.length, tree.com, tree.mtot,
+                                                  tree.hmax, tree.next.astype(np.float64))))
     groups = make_groups(tree.count, tree.next, groupsize)
     nchunks = min(len(groups), 256)
     acc_s, pot_s, nint_s, nbad = tree_walk(
         tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
-        float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodegeo, tree.mtot,
-        tree.quad, tree.start, tree.count, tree.next, nchunks)
+        float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
+        tree.start, tree.count, nchunks, int(tree.count[groups].max()))
     _check_bad(nbad)
     acc = np.empty_like(acc_s)
     acc[o] = acc_s

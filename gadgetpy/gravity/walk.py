@@ -66,77 +66,256 @@ def _wrap(d, L, half, periodic):
     return d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _walk_group(gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L, half,
-                lopen, nodegeo, nodemass, start, count, nxt, nlist, rlist):
-    """Interaction list of one group: (node list, nnodes, leaf-node list, nleaves)."""
-    nn = nxt.shape[0]
+                lopen, nodes, nlist, rlist, rnear):
+    """Interaction list of one group into nlist (nodes) and rlist/rnear (leaves, near flags);
+    returns (nnodes, nleaves), -1 for a list that is full (no arrays are reassigned in the loop:
+    that would cost reference counting at every step).
+
+    nodes (nn, 10): centre xyz, side l, centre of mass xyz, mass, hmax, next (as float).
+    A leaf is "near" when its cube comes within the spline support of the group box (or holds
+    targets): its pairs are softened; the particles of far leaves are exact point masses."""
+    nn = nodes.shape[0]
     nnod = 0
     nleaf = 0
+    relative = mode == 1 and not geo
+    gcx = gc[0]
+    gcy = gc[1]
+    gcz = gc[2]
+    gwx = gw[0]
+    gwy = gw[1]
+    gwz = gw[2]
     i = 0
     while i < nn:
-        l = nodegeo[i, 3]
-        m = nodemass[i]
-        opened = False
-        if m == 0.0:  # empty of mass: skip it entirely
-            i = nxt[i]
+        nxt = int(nodes[i, 9])
+        m = nodes[i, 7]
+        if m == 0.0:  # no mass: nothing to add
+            i = nxt
             continue
-        # box-overlap safeguard (extended node box) and distance group box <-> node cube
-        inside = True
-        rb2 = 0.0
-        for k in range(3):
-            d = abs(_wrap(nodegeo[i, k] - gc[k], L[k], half[k], periodic))
-            if d >= 0.6 * l + gw[k]:
-                inside = False
-            e = d - 0.5 * l - gw[k]
-            if e > 0.0:
-                rb2 += e * e
-        if inside:
-            opened = True
+        l = nodes[i, 3]
+        l2 = l * l
+        # distance from the centre of mass to the group box (nearest image)
+        dx = max(abs(_wrap(nodes[i, 4] - gcx, L[0], half[0], periodic)) - gwx, 0.0)
+        dy = max(abs(_wrap(nodes[i, 5] - gcy, L[1], half[1], periodic)) - gwy, 0.0)
+        dz = max(abs(_wrap(nodes[i, 6] - gcz, L[2], half[2], periodic)) - gwz, 0.0)
+        r2 = dx * dx + dy * dy + dz * dz
+        if relative:
+            # G M l^2 / r^4 > alpha |a_old|  <=>  M l^2 > (alpha / G) |a_old| r^4
+            opened = m * l2 > alpha_over_G * amin * r2 * r2 or l2 > thetamax2 * r2
         else:
-            hmax = max(hg, nodegeo[i, 7])
-            if rb2 < hmax * hmax:
+            opened = l2 > theta2 * r2
+        leaf = nxt == i + 1
+        hmax = max(hg, nodes[i, 8])
+        near = False
+        # The safeguards can only trigger for a node whose centre of mass is within 1.1 l (per
+        # axis) of the group box (overlap of the 0.6 l extended cube) or within hmax + sqrt(3) l
+        # (softening reach of the cube): skip the test for the many nodes farther away.
+        if (not opened or leaf) and (r2 < 3.63 * l2 or r2 <= (hmax + 1.7320508075688772 * l) ** 2):
+            # box overlap (node cube extended to 0.6 l) and softening reach
+            ex = abs(_wrap(nodes[i, 0] - gcx, L[0], half[0], periodic))
+            ey = abs(_wrap(nodes[i, 1] - gcy, L[1], half[1], periodic))
+            ez = abs(_wrap(nodes[i, 2] - gcz, L[2], half[2], periodic))
+            inside = ex < 0.6 * l + gwx and ey < 0.6 * l + gwy and ez < 0.6 * l + gwz
+            bx = max(ex - 0.5 * l - gwx, 0.0)
+            by = max(ey - 0.5 * l - gwy, 0.0)
+            bz = max(ez - 0.5 * l - gwz, 0.0)
+            near = bx * bx + by * by + bz * bz <= hmax * hmax
+            if inside or near:
                 opened = True
-            elif periodic and l > lopen:
-                opened = True
-            else:
-                r2 = 0.0
-                for k in range(3):
-                    d = abs(_wrap(nodegeo[i, 4 + k] - gc[k], L[k], half[k], periodic)) - gw[k]
-                    if d > 0.0:
-                        r2 += d * d
-                l2 = l * l
-                if geo or mode == 0:
-                    opened = l2 > theta2 * r2
-                else:
-                    # G M l^2 / r^4 > alpha |a_old|  <=>  M l^2 > (alpha / G) |a_old| r^4
-                    opened = m * l2 > alpha_over_G * amin * r2 * r2 or l2 > thetamax2 * r2
+        if periodic and l > lopen:
+            opened = True
         if opened:
-            if nxt[i] == i + 1:  # leaf bucket: its particles
+            if leaf:  # leaf bucket: its particles
                 if nleaf == rlist.shape[0]:
-                    rlist = _grow(rlist, 2 * rlist.shape[0])
+                    return nnod, -1  # list full: the caller enlarges it and walks again
                 rlist[nleaf] = i
+                rnear[nleaf] = near
                 nleaf += 1
-                i = nxt[i]
+                i = nxt
             else:
                 i += 1
         else:
             if nnod == nlist.shape[0]:
-                nlist = _grow(nlist, 2 * nlist.shape[0])
+                return -1, nleaf
             nlist[nnod] = i
             nnod += 1
-            i = nxt[i]
-    return nlist, nnod, rlist, nleaf
+            i = nxt
+    return nnod, nleaf
 
 
-@njit(parallel=True, cache=True)
+@njit(cache=True, error_model="numpy")
+def _wrapv(d, L, half):
+    # branch-free nearest image for |d| < L
+    return d - L * (d > half) + L * (d < -half)
+
+
+@njit(cache=True, error_model="numpy")
+def _quad_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
+    """Accelerations/potentials from point masses with quadrupoles src (ns, 10): com xyz, M,
+    Q xx yy zz xy xz yz. The loop over targets is innermost: no reduction, so it vectorises
+    without reassociation (every target still sums its sources in list order)."""
+    for j in range(ns):
+        sx = src[j, 0]
+        sy = src[j, 1]
+        sz = src[j, 2]
+        m = src[j, 3]
+        qxx = src[j, 4]
+        qyy = src[j, 5]
+        qzz = src[j, 6]
+        qxy = src[j, 7]
+        qxz = src[j, 8]
+        qyz = src[j, 9]
+        if periodic:
+            for t in range(nt):
+                dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+                dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+                dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+                cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
+                tb[4, t] += m * cx
+                tb[5, t] += m * cy
+                tb[6, t] += m * cz
+                tb[7, t] += m * cp
+                _quad_one(tb, t, dx, dy, dz, m, qxx, qyy, qzz, qxy, qxz, qyz)
+        else:
+            for t in range(nt):
+                _quad_one(tb, t, tb[0, t] - sx, tb[1, t] - sy, tb[2, t] - sz,
+                          m, qxx, qyy, qzz, qxy, qxz, qyz)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _quad_one(tb, t, dx, dy, dz, m, qxx, qyy, qzz, qxy, qxz, qyz):
+    # phi = -M/r - (1/2) r.Q.r / r^5 ; a = -M r/r^3 + Q r / r^5 - (5/2) (r.Q.r) r / r^7
+    r2 = dx * dx + dy * dy + dz * dz
+    rinv = 1.0 / math.sqrt(r2)
+    rinv2 = rinv * rinv
+    qrx = qxx * dx + qxy * dy + qxz * dz
+    qry = qxy * dx + qyy * dy + qyz * dz
+    qrz = qxz * dx + qyz * dy + qzz * dz
+    rqr = dx * qrx + dy * qry + dz * qrz
+    rinv3 = rinv * rinv2
+    rinv5 = rinv3 * rinv2
+    fm = m * rinv3 + 2.5 * rqr * rinv5 * rinv2
+    tb[4, t] += qrx * rinv5 - fm * dx
+    tb[5, t] += qry * rinv5 - fm * dy
+    tb[6, t] += qrz * rinv5 - fm * dz
+    tb[7, t] -= m * rinv + 0.5 * rqr * rinv5
+
+
+@njit(cache=True, error_model="numpy")
+def _point_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
+    """Exact Newtonian point masses src (ns, 4): xyz, m (particles of far leaves)."""
+    for j in range(ns):
+        sx = src[j, 0]
+        sy = src[j, 1]
+        sz = src[j, 2]
+        m = src[j, 3]
+        if periodic:
+            for t in range(nt):
+                dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+                dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+                dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+                cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
+                tb[4, t] += m * cx
+                tb[5, t] += m * cy
+                tb[6, t] += m * cz
+                tb[7, t] += m * cp
+                _point_one(tb, t, dx, dy, dz, m)
+        else:
+            for t in range(nt):
+                _point_one(tb, t, tb[0, t] - sx, tb[1, t] - sy, tb[2, t] - sz, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _point_one(tb, t, dx, dy, dz, m):
+    r2 = dx * dx + dy * dy + dz * dz
+    rinv = 1.0 / math.sqrt(r2)
+    mr3 = m * rinv * rinv * rinv
+    tb[4, t] -= mr3 * dx
+    tb[5, t] -= mr3 * dy
+    tb[6, t] -= mr3 * dz
+    tb[7, t] -= m * rinv
+
+
+@njit(cache=True, error_model="numpy")
+def _soft_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
+    """Spline-softened pairs (h = max(h_i, h_j)) with the particles src (ns, 5): xyz, m, h, of
+    near leaves. Branch-free (selects) so that the loop over targets vectorises. The target's
+    own particle is included: zero force, potential m w(0) (removed by the caller, as GADGET
+    does). Returns the number of pairs at distance 0 with zero softening (incl. self pairs)."""
+    nzero = 0
+    for j in range(ns):
+        sx = src[j, 0]
+        sy = src[j, 1]
+        sz = src[j, 2]
+        m = src[j, 3]
+        hj = src[j, 4]
+        if periodic:
+            for t in range(nt):
+                dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+                dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+                dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+                cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
+                tb[4, t] += m * cx
+                tb[5, t] += m * cy
+                tb[6, t] += m * cz
+                tb[7, t] += m * cp
+                nzero += _soft_one(tb, t, dx, dy, dz, m, max(tb[3, t], hj))
+        else:
+            for t in range(nt):
+                nzero += _soft_one(tb, t, tb[0, t] - sx, tb[1, t] - sy, tb[2, t] - sz, m,
+                                   max(tb[3, t], hj))
+    return nzero
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _soft_one(tb, t, dx, dy, dz, m, h):
+    # the cubic-spline kernel of softening.spline_kernel, written with selects
+    r2 = dx * dx + dy * dy + dz * dz
+    r = math.sqrt(r2)
+    rinv = 1.0 / r
+    hinv = 1.0 / h
+    u = r * hinv
+    u2 = u * u
+    h3inv = hinv * hinv * hinv
+    g1 = h3inv * (10.666666666666666 + u2 * (32.0 * u - 38.4))
+    w1 = hinv * (-2.8 + u2 * (5.333333333333333 + u2 * (6.4 * u - 9.6)))
+    g2 = h3inv * (21.333333333333333 - 48.0 * u + 38.4 * u2 - 10.666666666666666 * u2 * u
+                  - 0.06666666666666667 / (u2 * u))
+    w2 = hinv * (-3.2 + 0.06666666666666667 / u
+                 + u2 * (10.666666666666666 + u * (-16.0 + u * (9.6 - 2.1333333333333333 * u))))
+    gs = g1 if u < 0.5 else g2
+    ws = w1 if u < 0.5 else w2
+    newton = r >= h
+    g = rinv * rinv * rinv if newton else gs
+    w = -rinv if newton else ws
+    zero = r2 == 0.0 and h == 0.0
+    g = 0.0 if r2 == 0.0 else g
+    w = 0.0 if zero else w
+    mg = m * g
+    tb[4, t] -= mg * dx
+    tb[5, t] -= mg * dy
+    tb[6, t] -= mg * dz
+    tb[7, t] += m * w
+    return 1 if zero else 0
+
+
+@njit(cache=True)
+def _grow2(a, cap):
+    b = np.empty((cap, a.shape[1]), dtype=a.dtype)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
 def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax, G,
               periodic, L, ewtable, ewen, psi0,
-              groups, nodegeo, nodemass, nodequad, start, count, nxt, nchunks):
+              groups, nodes, nodequad, start, count, nchunks, maxgroup):
     """Accelerations, potentials and interaction counts of the active particles (sorted order).
 
-    nodegeo (nn, 8): centre xyz, side length, centre of mass xyz, hmax; nodemass (nn,);
-    nodequad (nn, 6) traceless quadrupole xx, yy, zz, xy, xz, yz.
+    nodes (nn, 10): centre xyz, side length, centre of mass xyz, mass, hmax, next;
+    nodequad (nn, 6) traceless quadrupole xx, yy, zz, xy, xz, yz. Groups are processed in
+    nchunks strided chunks (chunk c takes groups c, c + nchunks, ...) for load balance.
     Returns acc (n,3), pot (n,), nint (n,), nbad (number of coincident pairs at zero softening).
     """
     n = pos.shape[0]
@@ -154,124 +333,115 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
     for c in prange(nchunks):
         nlist = np.empty(1024, dtype=np.int64)
         rlist = np.empty(256, dtype=np.int64)
+        rnear = np.empty(256, dtype=np.bool_)
+        srcn = np.empty((1024, 10))
+        srcp = np.empty((1024, 4))
+        srcs = np.empty((1024, 5))
+        tb = np.empty((8, maxgroup))
+        tidx = np.empty(maxgroup, dtype=np.int64)
         gc = np.empty(3)
         gw = np.empty(3)
         for g in range(c, ngroups, nchunks):
             nd = groups[g]
             s = start[nd]
             e = s + count[nd]
-            lo0 = np.inf
-            lo1 = np.inf
-            lo2 = np.inf
-            hi0 = -np.inf
-            hi1 = -np.inf
-            hi2 = -np.inf
+            nt = 0
             amin = np.inf
             hg = 0.0
-            nact = 0
             for t in range(s, e):
                 if active[t]:
-                    nact += 1
-                    lo0 = min(lo0, pos[t, 0])
-                    lo1 = min(lo1, pos[t, 1])
-                    lo2 = min(lo2, pos[t, 2])
-                    hi0 = max(hi0, pos[t, 0])
-                    hi1 = max(hi1, pos[t, 1])
-                    hi2 = max(hi2, pos[t, 2])
+                    tidx[nt] = t
+                    tb[0, nt] = pos[t, 0]
+                    tb[1, nt] = pos[t, 1]
+                    tb[2, nt] = pos[t, 2]
+                    tb[3, nt] = hsoft[t]
                     amin = min(amin, aold[t])
                     hg = max(hg, hsoft[t])
-            if nact == 0:
+                    nt += 1
+            if nt == 0:
                 continue
-            gc[0] = 0.5 * (lo0 + hi0)
-            gc[1] = 0.5 * (lo1 + hi1)
-            gc[2] = 0.5 * (lo2 + hi2)
-            gw[0] = 0.5 * (hi0 - lo0)
-            gw[1] = 0.5 * (hi1 - lo1)
-            gw[2] = 0.5 * (hi2 - lo2)
-            nlist, nnod, rlist, nleaf = _walk_group(
-                gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L, half,
-                lopen, nodegeo, nodemass, start, count, nxt, nlist, rlist)
+            for k in range(3):
+                lo = tb[k, 0]
+                hi = tb[k, 0]
+                for t in range(1, nt):
+                    lo = min(lo, tb[k, t])
+                    hi = max(hi, tb[k, t])
+                gc[k] = 0.5 * (lo + hi)
+                gw[k] = 0.5 * (hi - lo)
+            for t in range(nt):
+                tb[4, t] = 0.0
+                tb[5, t] = 0.0
+                tb[6, t] = 0.0
+                tb[7, t] = 0.0
+            while True:
+                nnod, nleaf = _walk_group(
+                    gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L,
+                    half, lopen, nodes, nlist, rlist, rnear)
+                if nnod >= 0 and nleaf >= 0:
+                    break
+                if nnod < 0:
+                    nlist = np.empty(2 * nlist.shape[0], dtype=np.int64)
+                if nleaf < 0:
+                    rlist = np.empty(2 * rlist.shape[0], dtype=np.int64)
+                    rnear = np.empty(2 * rnear.shape[0], dtype=np.bool_)
+            # gather the sources into contiguous buffers
+            if srcn.shape[0] < nnod:
+                srcn = _grow2(srcn, 2 * nnod)
+            for q in range(nnod):
+                k = nlist[q]
+                srcn[q, 0] = nodes[k, 4]
+                srcn[q, 1] = nodes[k, 5]
+                srcn[q, 2] = nodes[k, 6]
+                srcn[q, 3] = nodes[k, 7]
+                for w in range(6):
+                    srcn[q, 4 + w] = nodequad[k, w]
             npart = 0
+            nfar = 0
             for q in range(nleaf):
-                npart += count[rlist[q]]
-            for t in range(s, e):
-                if not active[t]:
-                    continue
-                xi = pos[t, 0]
-                yi = pos[t, 1]
-                zi = pos[t, 2]
-                hi = hsoft[t]
-                ax = 0.0
-                ay = 0.0
-                az = 0.0
-                ph = 0.0
-                # particles of opened leaves: spline-softened with max(h_i, h_j)
-                for q in range(nleaf):
-                    lf = rlist[q]
-                    js = start[lf]
-                    for j in range(js, js + count[lf]):
-                        dx = _wrap(xi - pos[j, 0], L[0], half[0], periodic)
-                        dy = _wrap(yi - pos[j, 1], L[1], half[1], periodic)
-                        dz = _wrap(zi - pos[j, 2], L[2], half[2], periodic)
-                        r2 = dx * dx + dy * dy + dz * dz
-                        mj = mass[j]
-                        h = max(hi, hsoft[j])
-                        if r2 == 0.0:
-                            if j == t:
-                                continue
-                            if h == 0.0:
-                                bad[c] += 1
-                                continue
-                        gk, wk = spline_kernel(math.sqrt(r2), h)
-                        ax -= mj * gk * dx
-                        ay -= mj * gk * dy
-                        az -= mj * gk * dz
-                        ph += mj * wk
-                        if periodic:
-                            cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
-                            ax += mj * cx
-                            ay += mj * cy
-                            az += mj * cz
-                            ph += mj * cp
-                # accepted nodes: monopole + quadrupole
-                for q in range(nnod):
-                    k = nlist[q]
-                    dx = _wrap(xi - nodegeo[k, 4], L[0], half[0], periodic)
-                    dy = _wrap(yi - nodegeo[k, 5], L[1], half[1], periodic)
-                    dz = _wrap(zi - nodegeo[k, 6], L[2], half[2], periodic)
-                    r2 = dx * dx + dy * dy + dz * dz
-                    rinv = 1.0 / math.sqrt(r2)
-                    rinv2 = rinv * rinv
-                    m = nodemass[k]
-                    qxx = nodequad[k, 0]
-                    qyy = nodequad[k, 1]
-                    qzz = nodequad[k, 2]
-                    qxy = nodequad[k, 3]
-                    qxz = nodequad[k, 4]
-                    qyz = nodequad[k, 5]
-                    qrx = qxx * dx + qxy * dy + qxz * dz
-                    qry = qxy * dx + qyy * dy + qyz * dz
-                    qrz = qxz * dx + qyz * dy + qzz * dz
-                    rqr = dx * qrx + dy * qry + dz * qrz
-                    rinv3 = rinv * rinv2
-                    rinv5 = rinv3 * rinv2
-                    # phi = -M/r - (1/2) r.Q.r / r^5 ; a = -M r/r^3 + Q r / r^5 - (5/2) (r.Q.r) r / r^7
-                    fm = m * rinv3 + 2.5 * rqr * rinv5 * rinv2
-                    ax += qrx * rinv5 - fm * dx
-                    ay += qry * rinv5 - fm * dy
-                    az += qrz * rinv5 - fm * dz
-                    ph -= m * rinv + 0.5 * rqr * rinv5
-                    if periodic:
-                        cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
-                        ax += m * cx
-                        ay += m * cy
-                        az += m * cz
-                        ph += m * cp
-                if periodic:
-                    ph += mass[t] * psi0  # the particle's own periodic images
-                acc[t, 0] = G * ax
-                acc[t, 1] = G * ay
-                acc[t, 2] = G * az
-                pot[t] = G * ph
-                nint[t] = npart + nnod - 1
+                cnt = count[rlist[q]]
+                npart += cnt
+                if not rnear[q]:
+                    nfar += cnt
+            if srcp.shape[0] < nfar:
+                srcp = _grow2(srcp, 2 * nfar)
+            if srcs.shape[0] < npart - nfar:
+                srcs = _grow2(srcs, 2 * (npart - nfar))
+            nfar = 0
+            nnear = 0
+            for q in range(nleaf):
+                lf = rlist[q]
+                if rnear[q]:
+                    for j in range(start[lf], start[lf] + count[lf]):
+                        srcs[nnear, 0] = pos[j, 0]
+                        srcs[nnear, 1] = pos[j, 1]
+                        srcs[nnear, 2] = pos[j, 2]
+                        srcs[nnear, 3] = mass[j]
+                        srcs[nnear, 4] = hsoft[j]
+                        nnear += 1
+                else:
+                    for j in range(start[lf], start[lf] + count[lf]):
+                        srcp[nfar, 0] = pos[j, 0]
+                        srcp[nfar, 1] = pos[j, 1]
+                        srcp[nfar, 2] = pos[j, 2]
+                        srcp[nfar, 3] = mass[j]
+                        nfar += 1
+            nzero = _soft_sources(nt, tb, srcs, nnear, periodic, L, half, ewtable, halfinv, ewen)
+            for t in range(nt):
+                if tb[3, t] == 0.0:
+                    nzero -= 1  # its own pair
+                else:
+                    # remove the self-interaction m w(0) = -2.8 m / epsilon... in units of h:
+                    # w(0) = -2.8 / h (the target's own h = max(h_t, h_t))
+                    tb[7, t] += mass[tidx[t]] * 2.8 / tb[3, t]
+            bad[c] += nzero
+            _point_sources(nt, tb, srcp, nfar, periodic, L, half, ewtable, halfinv, ewen)
+            _quad_sources(nt, tb, srcn, nnod, periodic, L, half, ewtable, halfinv, ewen)
+            for t in range(nt):
+                i = tidx[t]
+                acc[i, 0] = G * tb[4, t]
+                acc[i, 1] = G * tb[5, t]
+                acc[i, 2] = G * tb[6, t]
+                # (periodic: the self pair added the particle's own images, m psi(0))
+                pot[i] = G * tb[7, t]
+                nint[i] = npart + nnod - 1
     return acc, pot, nint, bad.sum()
