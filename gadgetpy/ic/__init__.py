@@ -13,6 +13,8 @@ SCENES = {
     "plummer": ("gadgetpy.ic.plummer", "Plummer sphere in equilibrium (gravity only)"),
     "sod": ("gadgetpy.ic.sod", "3D Sod shock tube from two lattices of equal-mass particles"),
     "sedov": ("gadgetpy.ic.sedov", "3D Sedov-Taylor blast: energy in the central particles of a lattice"),
+    "cosmo-box": ("gadgetpy.ic.cosmo_box", "cosmological box: Gaussian random field (Eisenstein & Hu 1998 P(k)), "
+                  "Zel'dovich or 2LPT displacements (dark matter, optionally gas)"),
 }
 
 

@@ -58,14 +58,15 @@ def test_eh98_limits():
     # large scales: T -> 1 as k -> 0 (deviation ~ q^2 ln q, below 1e-6 at k = 1e-6 h/Mpc)
     for fit in (linear.eh98_full, linear.eh98_nowiggle):
         assert abs(fit(1e-6, 0.3, 0.05, 0.7) - 1.0) < 1e-6
-    # small scales, zero baryons: T -> ln(2e + 1.8 q) / (14.2 q^2) (EH98 eq. 29, C0 -> 14.2),
-    # i.e. the k^-2 ln k asymptote; at q = k Theta^2 / Gamma ~ 1e5 the correction is ~ 731/(62.5 q)/14.2 ~ 1e-5
+    # small scales, zero baryons: T -> ln(2e + 1.8 q) / (14.2 q^2) (EH98 eq. 29 with C0 -> 14.2), the
+    # k^-2 ln k asymptote, approached as T / asymptote - 1 = -731 / (62.5 * 14.2 q) + O(1/q^2, ln q / q^2)
     omega0, h = 0.3, 0.7
-    k = np.array([5e3, 1e4, 2e4])
+    k = np.array([1e4, 1e5, 1e6])
     q = k * (linear.T_CMB / 2.7) ** 2 / (omega0 * h)
     asymptote = np.log(2 * math.e + 1.8 * q) / (14.2 * q * q)
-    np.testing.assert_allclose(linear.eh98_nowiggle(k, omega0, 0.0, h), asymptote, rtol=2e-5)
-    np.testing.assert_allclose(linear.eh98_full(k, omega0, 0.0, h), asymptote, rtol=2e-5)
+    for fit in (linear.eh98_full, linear.eh98_nowiggle):
+        scaled = (fit(k, omega0, 0.0, h) / asymptote - 1.0) * q
+        np.testing.assert_allclose(scaled, -731.0 / (62.5 * 14.2), rtol=1e-3)  # next order ~ 1/(62.5 q) < 1e-3
 
 
 def test_sigma8_normalisation_by_independent_quadrature():
@@ -74,7 +75,7 @@ def test_sigma8_normalisation_by_independent_quadrature():
     def integrand(k):  # dsigma^2/dk, in k (not ln k), adaptive quadrature
         return k * k * float(power(k)) * float(linear.tophat_window(k * 8.0)) ** 2 / (2 * math.pi**2)
 
-    pieces = np.concatenate([[1e-7], np.geomspace(1e-3, 1e3, 61)])
+    pieces = np.concatenate([[1e-7], np.geomspace(1e-3, 1e3, 601)])
     total = sum(integrate.quad(integrand, a, b, epsabs=0, epsrel=1e-12, limit=400)[0]
                 for a, b in zip(pieces[:-1], pieces[1:]))
     assert abs(math.sqrt(total) / 0.8 - 1.0) < 1e-6
@@ -235,6 +236,8 @@ def test_same_seed_same_bytes_other_seed_other_field(tmp_path):
         files.append(path.read_bytes())
     assert files[0] == files[1]
     assert files[0] != files[2]
-    a = cosmo_box.gaussian_field(16, 50.0, lambda k: k**-2, 5)
-    b = cosmo_box.gaussian_field(16, 50.0, lambda k: k**-2, 6)
-    assert abs(np.corrcoef(np.abs(a.ravel()), np.abs(b.ravel()))[0, 1]) < 0.1  # independent fields
+    # white spectrum: the real parts of delta_k are ~2000 independent zero-mean Gaussians per seed,
+    # so the correlation of two seeds' fields has standard deviation ~ 1/sqrt(2000) = 0.022
+    a = cosmo_box.gaussian_field(16, 50.0, np.ones_like, 5).real.ravel()
+    b = cosmo_box.gaussian_field(16, 50.0, np.ones_like, 6).real.ravel()
+    assert abs(np.corrcoef(a, b)[0, 1]) < 0.1
