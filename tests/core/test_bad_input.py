@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import run_cli, write_hdf5_ics_independently, write_params
+from testutils import run_cli, write_hdf5_ics_independently, write_params
 
 BASE = dict(HydrodynamicsOn=0, SnapshotFileBase="snap", TimeBegin=0.0, TimeMax=1.0, TimeBetSnapshot=0.5, MaxSizeTimestep=0.25,
             BoxSize=1.0, PERIODIC=True, UnitLength_in_cm=1.0, UnitMass_in_g=1.0, UnitVelocity_in_cm_per_s=1.0)

@@ -7,7 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import write_hdf5_ics_independently, write_params
+from testutils import write_hdf5_ics_independently, write_params
 from gadgetpy import simulation
 from gadgetpy.errors import UserError
 from gadgetpy.modules import Module

@@ -4,7 +4,7 @@ import warnings
 
 import pytest
 
-from conftest import ROOT, run_cli
+from testutils import ROOT, run_cli
 from gadgetpy.errors import ParameterError
 from gadgetpy.params import loader
 from gadgetpy.params.schema import registry

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import run_cli, write_hdf5_ics_independently, write_params
+from testutils import run_cli, write_hdf5_ics_independently, write_params
 from gadgetpy.simulation import Simulation
 from gadgetpy.params import loader
 

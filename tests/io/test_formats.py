@@ -7,7 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import run_cli, write_hdf5_ics_independently
+from testutils import run_cli, write_hdf5_ics_independently
 from gadgetpy.io import formats
 from gadgetpy.io.gadget_hdf5 import read_hdf5, write_hdf5
 from gadgetpy.io.snapdata import SnapshotData
@@ -117,7 +117,7 @@ def _run_scene(tmp_path, nfiles=1):
             s["InternalEnergy"] = rng.uniform(10, 20, n)
         sets[t] = s
     write_hdf5_ics_independently(tmp_path / "ics.hdf5", sets, mass_table=[0, 2.0, 0, 0, 0, 0], box=100.0)
-    from conftest import write_params
+    from testutils import write_params
 
     params = write_params(tmp_path / "p.yml", InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"),
                           TimeBegin=0.0, TimeMax=0.5, TimeBetSnapshot=0.5, MaxSizeTimestep=0.1, BoxSize=100.0,
