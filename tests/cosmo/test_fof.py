@@ -1,0 +1,220 @@
+"""Friends-of-friends: exact groups on constructed clumps (also across the periodic boundary),
+nothing from a sparse uniform background, agreement with an independent pair search
+(brute force O(N^2) distances, and scipy's periodic cKDTree) plus graph components, the
+catalogue's properties, and the fof_tab file (GADGET-4's names, round trip, CLI)."""
+import argparse
+
+import h5py
+import numpy as np
+import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from gadgetpy.analysis import fof
+from gadgetpy.io import formats
+from gadgetpy.io.snapdata import SnapshotData
+
+BOX = 100.0
+
+
+def clump(centre, side, spacing):
+    """A side^3 cubic lattice of points with the given spacing centred on centre, wrapped."""
+    axis = (np.arange(side) - (side - 1) / 2.0) * spacing
+    x, y, z = np.meshgrid(axis, axis, axis, indexing="ij")
+    return np.mod(np.column_stack([x.ravel(), y.ravel(), z.ravel()]) + np.asarray(centre), BOX)
+
+
+# five clumps: lattice spacing 0.8 < linking length 1 links each into one group; one clump sits on
+# a face, one on an edge and one on a corner of the box; the 3^3 = 27 clump is below min_len 32
+CLUMPS = [((50.0, 50.0, 50.0), 6), ((0.2, 30.0, 70.0), 5), ((99.9, 0.1, 20.0), 4),
+          ((0.0, 0.0, 0.0), 4), ((20.0, 80.0, 30.0), 3)]
+LL = 1.0
+
+
+def clumps_and_background(n_background=6000, seed=2):
+    pieces = [clump(c, side, 0.8) for c, side in CLUMPS]
+    rng = np.random.default_rng(seed)
+    bg = rng.uniform(0, BOX, size=(3 * n_background, 3))
+    # keep the background more than a linking length from every clump point (periodic)
+    clumped = np.concatenate(pieces)
+    d, _ = cKDTree(clumped, boxsize=BOX).query(bg)
+    bg = bg[d > LL + 1e-9][:n_background]
+    return pieces, bg
+
+
+def test_clumps_found_exactly_and_background_links_nothing():
+    pieces, bg = clumps_and_background()
+    # background density 6000 / 100^3: mean number of neighbours within LL is 4 pi/3 * 0.006 = 0.025,
+    # far below percolation (~ 2.7 for b = 0.2-like FOF); a 32-member chain has probability ~ 0.025^31
+    pos = np.concatenate(pieces + [bg])
+    gid = fof.find_groups(pos, BOX, LL, min_members=32)
+    sizes = [side**3 for _, side in CLUMPS]
+    starts = np.cumsum([0] + sizes)
+    expected_order = sorted(range(4), key=lambda i: -sizes[i])  # 216, 125, 64, 64 (ties by first index)
+    for number, i in enumerate(expected_order):
+        members = np.flatnonzero(gid == number)
+        np.testing.assert_array_equal(members, np.arange(starts[i], starts[i + 1]))
+    assert np.all(gid[starts[4]:] == -1)  # the 27-point clump and the whole background
+    assert gid.max() == 3
+    # ties of length are broken by the smallest ID: reversing the IDs swaps the two 64-point groups
+    ids = np.arange(len(pos))[::-1].copy()
+    gid_rev = fof.find_groups(pos, BOX, LL, min_members=32, ids=ids)
+    np.testing.assert_array_equal(np.flatnonzero(gid_rev == 2), np.arange(starts[3], starts[4]))
+    # min_members = 1 keeps everything: the background singletons and small sets too
+    assert np.all(fof.find_groups(pos, BOX, LL, min_members=1) >= 0)
+
+
+def _reference_partition(pos, box, ll, pairs):
+    n = len(pos)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    return labels
+
+
+def _same_partition(gid, labels, min_members):
+    counts = np.bincount(labels)
+    big = counts[labels] >= min_members
+    assert np.array_equal(gid >= 0, big)
+    # every found group is exactly one reference component
+    for g in range(gid.max() + 1):
+        comp = np.unique(labels[gid == g])
+        assert len(comp) == 1 and counts[comp[0]] == np.sum(gid == g)
+    lengths = np.bincount(gid[gid >= 0])
+    assert np.all(np.diff(lengths) <= 0)  # longest first
+
+
+def _clustered(n, box, seed):
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(0, box, size=(n // 40, 3))
+    pts = centres[rng.integers(0, len(centres), n)] + rng.normal(0, 0.02 * box, size=(n, 3))
+    return np.mod(pts, box)
+
+
+def test_against_brute_force_pairs():
+    pos = _clustered(400, 1.0, 5)
+    ll = 0.03
+    d = pos[:, None, :] - pos[None, :, :]
+    d -= np.rint(d)
+    r2 = np.sum(d * d, axis=-1)
+    i, j = np.nonzero(np.triu(r2 <= ll * ll, 1))
+    labels = _reference_partition(pos, 1.0, ll, np.column_stack([i, j]))
+    gid = fof.find_groups(pos, 1.0, ll, min_members=3)
+    assert gid.max() >= 5
+    _same_partition(gid, labels, 3)
+
+
+@pytest.mark.parametrize("n, box", [(20000, 1.0), (3000, 37.0)])
+def test_against_periodic_kdtree(n, box):
+    pos = _clustered(n, box, 11)
+    ll = 0.2 * box / n ** (1 / 3)
+    pairs = cKDTree(pos, boxsize=box).query_pairs(ll, output_type="ndarray")
+    labels = _reference_partition(pos, box, ll, pairs)
+    gid = fof.find_groups(pos, box, ll, min_members=5)
+    assert gid.max() >= 10
+    _same_partition(gid, labels, 5)
+
+
+def _snapshot(pieces, bg, with_gas=True):
+    dm = np.concatenate(pieces + [bg])
+    n = len(dm)
+    rng = np.random.default_rng(4)
+    parts = {1: {"Coordinates": dm, "Velocities": rng.normal(0, 1, (n, 3)),
+                 "ParticleIDs": np.arange(1, n + 1, dtype=np.uint64)}}
+    mass_table = np.zeros(6)
+    mass_table[1] = 2.0
+    if with_gas:  # one gas particle 0.05 from each clump particle, and 100 far from everything
+        near = np.mod(np.concatenate(pieces) + 0.05, BOX)
+        far = bg[:100] + 0.0
+        gas = np.concatenate([near, far])
+        ng = len(gas)
+        parts[0] = {"Coordinates": gas, "Velocities": np.zeros((ng, 3)),
+                    "ParticleIDs": np.arange(n + 1, n + ng + 1, dtype=np.uint64),
+                    "InternalEnergy": np.ones(ng), "Masses": np.full(ng, 0.5)}
+    # background gas at a background DM particle: its nearest DM particle is in no group
+    header = {"BoxSize": BOX, "MassTable": mass_table, "Time": 0.25, "Redshift": 3.0}
+    return SnapshotData(header=header, particles=parts, parameters={"ComovingIntegrationOn": 1})
+
+
+def test_catalogue_properties_and_secondary_types():
+    pieces, bg = clumps_and_background()
+    data = _snapshot(pieces, bg)
+    n_dm = len(data.particles[1]["Coordinates"])
+    b = LL * n_dm ** (1 / 3) / BOX  # the same linking length as above
+    # the 27-point clump with its 27 gas twins has 54 members: a group at min_len 32, since
+    # min_len counts the members of all types (as GADGET-4's FOF_GROUP_MIN_LEN)
+    cat = fof.group_catalogue(data, b=b, min_len=32)
+    assert len(cat["GroupLen"]) == 5 and cat["GroupLen"][4] == 54
+    cat = fof.group_catalogue(data, b=b, min_len=55)
+    assert cat["LinkingLength"] == pytest.approx(LL, rel=1e-12)
+    sizes = [216, 125, 64, 64]
+    np.testing.assert_array_equal(cat["GroupLenType"][:, 1], sizes)
+    np.testing.assert_array_equal(cat["GroupLenType"][:, 0], sizes)  # each gas twin joins its clump
+    np.testing.assert_array_equal(cat["GroupLen"], 2 * np.array(sizes))
+    np.testing.assert_allclose(cat["GroupMassType"][:, 1], 2.0 * np.array(sizes), rtol=1e-14)
+    np.testing.assert_allclose(cat["GroupMass"], 2.5 * np.array(sizes), rtol=1e-14)
+    assert len(cat["GroupLen"]) == 4
+    # centre of mass: the clump centre (gas shifted by 0.05 in each axis, 1/5 of the mass),
+    # across the periodic boundary too
+    order = [0, 1, 2, 3]
+    for g, i in enumerate(order):
+        centre = np.mod(np.asarray(CLUMPS[i][0]) + 0.05 * 0.5 / 2.5, BOX)
+        diff = (cat["GroupPos"][g] - centre + BOX / 2) % BOX - BOX / 2
+        assert np.abs(diff).max() < 1e-10
+        assert np.all((cat["GroupPos"][g] >= 0) & (cat["GroupPos"][g] < BOX))
+    # velocity: mass-weighted mean of a^1.5 * snapshot velocity (GADGET-4's internal velocity)
+    members = data.particles[1]["Velocities"][:216]
+    np.testing.assert_allclose(cat["GroupVel"][0], 0.25**1.5 * 2.0 * members.sum(axis=0) / (2.5 * 216), rtol=1e-12)
+    # IDs: per type, group by group, increasing; GroupOffsetType indexes them
+    type_start = np.r_[0, np.cumsum(cat["GroupLenType"].sum(axis=0))]
+    for g in range(4):
+        for t in (0, 1):
+            lo = type_start[t] + cat["GroupOffsetType"][g, t]
+            got = cat["IDs"][lo:lo + cat["GroupLenType"][g, t]]
+            ptype_ids = data.particles[t]["ParticleIDs"]
+            expect = np.sort(ptype_ids[cat["ParticleGroupNr"][t] == g])
+            np.testing.assert_array_equal(got, expect)
+    assert cat["Nids"] == len(cat["IDs"]) == 2 * sum(sizes)
+
+
+def test_fof_tab_round_trip_and_gadget4_names(tmp_path):
+    pieces, bg = clumps_and_background()
+    data = _snapshot(pieces, bg)
+    b = LL * len(data.particles[1]["Coordinates"]) ** (1 / 3) / BOX
+    cat = fof.group_catalogue(data, b=b, min_len=55)
+    path = fof.write_fof_tab(cat, tmp_path / "fof_tab_003.hdf5", data.header,
+                             parameters={"Omega0": 0.3, "UnitLength_in_cm": 3.085678e21})
+    with h5py.File(path, "r") as f:
+        assert set(f) >= {"Header", "Group", "Subhalo", "IDs", "Parameters"}
+        h = f["Header"].attrs
+        for key in ("Ngroups_ThisFile", "Ngroups_Total", "Nids_ThisFile", "Nids_Total", "Nsubhalos_ThisFile",
+                    "Nsubhalos_Total", "NumFiles", "Time", "Redshift", "BoxSize"):
+            assert key in h, key
+        assert h["Ngroups_ThisFile"] == h["Ngroups_Total"] == 4 and h["Nids_Total"] == cat["Nids"]
+        assert h["NumFiles"] == 1 and h["Time"] == 0.25 and h["BoxSize"] == BOX
+        assert set(f["Group"]) == set(fof.GROUP_DATASETS)
+        assert f["Group/GroupLen"].dtype == np.int32 and f["Group/GroupOffsetType"].dtype == np.int64
+        assert f["Group/GroupPos"].shape == (4, 3) and f["Group/GroupLenType"].shape == (4, 6)
+    header, back = fof.read_fof_tab(path)
+    for name in fof.GROUP_DATASETS:
+        np.testing.assert_array_equal(back[name], np.asarray(cat[name]).astype(fof.GROUP_DATASETS[name]))
+    np.testing.assert_array_equal(back["IDs"], cat["IDs"])
+    # an empty catalogue still writes a valid file
+    empty = fof.group_catalogue(data, b=b, min_len=10**6)
+    path = fof.write_fof_tab(empty, tmp_path / "fof_tab_004.hdf5", data.header)
+    header, back = fof.read_fof_tab(path)
+    assert header["Ngroups_Total"] == 0 and back == {}
+    assert not any(p.name.startswith("fof_tab_004.hdf5.tmp") for p in tmp_path.iterdir())
+
+
+def test_command(tmp_path):
+    pieces, bg = clumps_and_background()
+    data = _snapshot(pieces, bg, with_gas=False)
+    snap = tmp_path / "snapshot_007.hdf5"
+    formats.write_file(data, snap)
+    parser = argparse.ArgumentParser()
+    fof.add_arguments(parser)
+    b = LL * len(data.particles[1]["Coordinates"]) ** (1 / 3) / BOX
+    assert fof.main(parser.parse_args([str(snap), "-b", repr(b)])) == 0
+    header, back = fof.read_fof_tab(tmp_path / "fof_tab_007.hdf5")
+    np.testing.assert_array_equal(back["GroupLen"], [216, 125, 64, 64])
