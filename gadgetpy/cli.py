@@ -1,4 +1,4 @@
-"""The command line: gadgetpy run | ic | convert | info | params | demo.
+"""The command line: gadgetpy run | ic | convert | info | params | fof | demo.
 
 User mistakes (``gadgetpy.errors.UserError``) end as one line ``gadgetpy: error: ...`` and exit
 status 1, without a traceback; warnings print as ``gadgetpy: warning: ...``.
@@ -191,6 +191,13 @@ def cmd_params(args):
     raise UserError(f"unknown params action {args.action}")
 
 
+# ----------------------------------------------------------------------------------- fof
+def cmd_fof(args):
+    from gadgetpy.analysis import fof
+
+    return fof.main(args)
+
+
 # ----------------------------------------------------------------------------------- demo
 def cmd_demo(args):
     from gadgetpy import demo
@@ -199,7 +206,7 @@ def cmd_demo(args):
 
 
 # ----------------------------------------------------------------------------------- main
-def build_parser():
+def build_parser(with_fof_options=True):
     parser = argparse.ArgumentParser(prog="gadgetpy", description="Gadget-style cosmological N-body + SPH code.")
     parser.add_argument("--version", action="version", version=f"gadgetpy {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -244,6 +251,13 @@ def build_parser():
     par.add_argument("--config", help="a GADGET-4 Config.sh to check or convert with the file")
     par.add_argument("-o", "--output", help="output YAML file for convert")
 
+    fof = sub.add_parser("fof", help="friends-of-friends groups of a snapshot (GADGET-4 fof_tab file)",
+                         description="Find FOF groups in a snapshot and write a GADGET-4 fof_tab_NNN.hdf5 catalogue.")
+    if with_fof_options:  # the FOF module compiles numba kernels: import it only when it is used
+        from gadgetpy.analysis import fof as fof_module
+
+        fof_module.add_arguments(fof)
+
     demo = sub.add_parser("demo", help="make ICs for a small built-in scene and run it",
                           description="Run the built-in demo scene end to end (nothing to download).")
     demo.add_argument("--outdir", default="gadgetpy_demo", help="directory for ICs and output (default gadgetpy_demo)")
@@ -254,7 +268,7 @@ def build_parser():
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     warnings.showwarning = _warning_line
-    parser = build_parser()
+    parser = build_parser(with_fof_options=bool(argv) and argv[0] == "fof")
     from gadgetpy.ic import SCENES
 
     try:
@@ -266,7 +280,7 @@ def main(argv=None):
             parser.print_help()
             return 2
         return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
-                "demo": cmd_demo}[args.command](args)
+                "demo": cmd_demo, "fof": cmd_fof}[args.command](args)
     except UserError as err:
         print(f"gadgetpy: error: {err}", file=sys.stderr)
         return 1
