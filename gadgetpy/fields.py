@@ -98,3 +98,19 @@ register(
     Field("pot", "Potential", "f8", 1, ALL_TYPES, velocity=2, a_scaling=-1, module="gravity",
           doc="gravitational potential (EVALPOTENTIAL / OUTPUT_POTENTIAL)"),
 )
+
+# SPH rows
+register(
+    Field("rho", "Density", "f8", 1, (0,), length=-3, mass=1, a_scaling=-3, h_scaling=2, module="sph",
+          doc="SPH density"),
+    Field("hsml", "SmoothingLength", "f8", 1, (0,), length=1, a_scaling=1, h_scaling=-1, module="sph",
+          doc="SPH smoothing length (kernel support radius, GADGET's convention)"),
+    Field("pressure", "Pressure", "f8", 1, (0,), length=-3, mass=1, velocity=2, a_scaling=-3, h_scaling=2,
+          module="sph", restart=False, doc="gas pressure"),
+    Field("entropy", None, "f8", 1, (0,), module="sph", snapshot=False, has_units=False,
+          doc="entropic function A = P / rho^gamma (the evolved variable)"),
+    Field("dAdt", None, "f8", 1, (0,), module="sph", snapshot=False, has_units=False,
+          doc="rate of change of the entropic function"),
+    Field("alpha", "ArtificialViscosity", "f8", 1, (0,), module="sph", has_units=False,
+          doc="time-dependent viscosity coefficient (TIMEDEP_ART_VISC)"),
+)

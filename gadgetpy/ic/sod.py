@@ -45,3 +45,75 @@ def make(args):
     mass_table = np.zeros(6)
     mass_table[0] = mass
     return SnapshotData(header={"BoxSize": 2.0, "MassTable": mass_table}, particles={0: datasets})
+
+
+# ---------------------------------------------------------------------------- reference solution
+def _pressure_function(p, rho, pk, ck, gamma):
+    """Toro (2009) eq. 4.6-4.7: f_K(p) and its derivative for the left or right state."""
+    if p > pk:
+        a = 2.0 / ((gamma + 1) * rho)
+        b = (gamma - 1) / (gamma + 1) * pk
+        sq = np.sqrt(a / (p + b))
+        return (p - pk) * sq, sq * (1 - 0.5 * (p - pk) / (p + b))
+    pr = p / pk
+    f = 2 * ck / (gamma - 1) * (pr ** ((gamma - 1) / (2 * gamma)) - 1)
+    return f, 1.0 / (rho * ck) * pr ** (-(gamma + 1) / (2 * gamma))
+
+
+def star_state(rho_l, p_l, rho_r, p_r, gamma, v_l=0.0, v_r=0.0):
+    """Pressure and velocity between the waves of the exact Riemann problem (Newton on Toro 4.5)."""
+    c_l = np.sqrt(gamma * p_l / rho_l)
+    c_r = np.sqrt(gamma * p_r / rho_r)
+    p = 0.5 * (p_l + p_r)
+    for _ in range(100):
+        fl, dl = _pressure_function(p, rho_l, p_l, c_l, gamma)
+        fr, dr = _pressure_function(p, rho_r, p_r, c_r, gamma)
+        dp = (fl + fr + v_r - v_l) / (dl + dr)
+        p = max(p - dp, 1e-12 * p)
+        if abs(dp) < 1e-14 * p:
+            break
+    fl, _ = _pressure_function(p, rho_l, p_l, c_l, gamma)
+    fr, _ = _pressure_function(p, rho_r, p_r, c_r, gamma)
+    return p, 0.5 * (v_l + v_r) + 0.5 * (fr - fl)
+
+
+def exact_solution(xi, rho_l=1.0, p_l=1.0, rho_r=0.125, p_r=0.1, gamma=1.4):
+    """Density, velocity, pressure of the exact solution at similarity coordinates xi = (x - x0) / t
+    (left state at xi < 0), for a left rarefaction and a right shock (the Sod case)."""
+    xi = np.asarray(xi, dtype=np.float64)
+    c_l = np.sqrt(gamma * p_l / rho_l)
+    c_r = np.sqrt(gamma * p_r / rho_r)
+    ps, vs = star_state(rho_l, p_l, rho_r, p_r, gamma)
+    g1 = (gamma - 1) / (gamma + 1)
+    rho_sl = rho_l * (ps / p_l) ** (1 / gamma)
+    c_sl = c_l * (ps / p_l) ** ((gamma - 1) / (2 * gamma))
+    rho_sr = rho_r * (ps / p_r + g1) / (g1 * ps / p_r + 1)
+    s_shock = c_r * np.sqrt((gamma + 1) / (2 * gamma) * ps / p_r + (gamma - 1) / (2 * gamma))
+    head, tail = -c_l, vs - c_sl
+    rho = np.empty_like(xi)
+    v = np.empty_like(xi)
+    p = np.empty_like(xi)
+    m = xi < head
+    rho[m], v[m], p[m] = rho_l, 0.0, p_l
+    m = (xi >= head) & (xi < tail)
+    v_fan = 2 / (gamma + 1) * (c_l + xi[m])
+    c_fan = c_l - 0.5 * (gamma - 1) * v_fan
+    rho[m] = rho_l * (c_fan / c_l) ** (2 / (gamma - 1))
+    v[m] = v_fan
+    p[m] = p_l * (c_fan / c_l) ** (2 * gamma / (gamma - 1))
+    m = (xi >= tail) & (xi < vs)
+    rho[m], v[m], p[m] = rho_sl, vs, ps
+    m = (xi >= vs) & (xi < s_shock)
+    rho[m], v[m], p[m] = rho_sr, vs, ps
+    m = xi >= s_shock
+    rho[m], v[m], p[m] = rho_r, 0.0, p_r
+    return rho, v, p
+
+
+def l1_errors(x, rho, vx, pressure, t, gamma=1.4, window=(0.5, 1.5), x0=1.0, rho_l=1.0, p_l=1.0, p_r=0.1):
+    """L1 norms per particle (mean |q - q_exact|) of density, velocity and pressure over the
+    particles with window[0] < x < window[1] (PEERS.md's metric)."""
+    sel = (x > window[0]) & (x < window[1])
+    re, ve, pe = exact_solution((x[sel] - x0) / t, rho_l, p_l, rho_l / 8.0, p_r, gamma)
+    return (float(np.mean(np.abs(rho[sel] - re))), float(np.mean(np.abs(vx[sel] - ve))),
+            float(np.mean(np.abs(pressure[sel] - pe))))

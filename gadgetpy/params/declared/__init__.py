@@ -1,2 +1,2 @@
 """Every parameter declaration, one file per owning module (plain data, no kernels)."""
-from gadgetpy.params.declared import core, gravity  # noqa: F401
+from gadgetpy.params.declared import core, gravity, sph  # noqa: F401

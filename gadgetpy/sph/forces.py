@@ -1,0 +1,161 @@
+"""SPH force loop: pressure forces, artificial viscosity, artificial conduction, signal velocity.
+
+Density-entropy SPH (Springel & Hernquist 2002, eq. 8-9; GADGET-2 hydra.c), for each active i
+over all j with r_ij < max(h_i, h_j), x_ij = x_i - x_j, v_ij = v_i - v_j:
+
+    dv_i/dt = - sum_j m_j [ f_i P_i / rho_i^2 grad_i W(h_i) + f_j P_j / rho_j^2 grad_i W(h_j)
+                            + Pi_ij (grad_i W(h_i) + grad_i W(h_j)) / 2 ]
+    dA_i/dt = (gamma - 1) / rho_i^(gamma-1) * [ 1/2 sum_j m_j Pi_ij v_ij . (grad_i W(h_i) + grad_i W(h_j)) / 2
+                                                 + du_i/dt|cond ]
+
+Viscosity (Monaghan 1997 signal-velocity form, GADGET-2 eq. 14), for approaching pairs only:
+    w_ij = v_ij . x_ij / r_ij < 0,  v_sig = c_i + c_j - 3 w_ij,  rho_ij = (rho_i + rho_j) / 2
+    Pi_ij = -(alpha_i F_i + alpha_j F_j) / 4 * v_sig w_ij / rho_ij
+with F the Balsara (1995) switch |div v| / (|div v| + |curl v| + 1e-4 c / h) (or 1), alpha the
+constant ArtBulkViscConst or the per-particle time-dependent value.
+
+Artificial conduction of internal energy (Price 2008, eq. 28):
+    du_i/dt|cond = sum_j m_j alpha_c v_sig,u (u_i - u_j) / rho_ij (W'(r, h_i) + W'(r, h_j)) / 2
+with v_sig,u = sqrt(|P_i - P_j| / rho_ij) (Price 2008), or, when self-gravity is on,
+v_sig,u = |v_ij . x_ij| / r_ij (Wadsley, Veeravalli & Couchman 2008; Price et al. 2018), which
+vanishes in a static hydrostatic atmosphere where the pressure form would mix it.
+
+The signal velocity for the Courant step is max_j (c_i + c_j - 3 min(w_ij, 0)) as in GADGET-2.
+Every pair term is computed by particle i from its own neighbour list; the pair formula is
+antisymmetric, so momentum is conserved to round-off without a symmetric pair loop.
+"""
+import math
+
+import numpy as np
+from numba import get_num_threads, njit, prange
+
+from gadgetpy.sph.kernels import w_dw
+from gadgetpy.sph.neighbours import alloc_buffers, gather_cells
+
+
+@njit(cache=True, parallel=True)
+def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h, rho, pterm,
+               csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode,
+               ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
+    nt = tcells.size
+    nblocks = min(nt, 16 * nthreads)
+    for b in prange(nblocks):
+        bx, by, bz, bidx, nb, _unused = alloc_buffers(2048)
+        for t in range(b * nt // nblocks, (b + 1) * nt // nblocks):
+            c = tcells[t]
+            m = gather_cells(c, crad[t], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+            if m < 0:
+                bx, by, bz, bidx, nb, _unused = alloc_buffers(-m + 64)
+                m = gather_cells(c, crad[t], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+            for i in range(start[c], start[c + 1]):
+                if not active[i]:
+                    continue
+                xi = x[i]
+                yi = y[i]
+                zi = z[i]
+                hi = h[i]
+                # branch-free neighbour list: 0 < r < max(h_i, h_j)
+                nn = 0
+                for k in range(m):
+                    dx = bx[k] - xi
+                    dy = by[k] - yi
+                    dz = bz[k] - zi
+                    r2 = dx * dx + dy * dy + dz * dz
+                    hm = max(hi, h[bidx[k]])
+                    nb[nn] = k
+                    nn += (r2 < hm * hm) & (r2 > 0.0)
+                hinv = 1.0 / hi
+                hinv4 = hinv * hinv * hinv * hinv
+                vxi = vx[i]
+                vyi = vy[i]
+                vzi = vz[i]
+                pi_ = pterm[i]
+                ci = csnd[i]
+                ai = avisc[i]
+                rhoi = rho[i]
+                ui = u[i]
+                pri = pres[i]
+                sx = 0.0
+                sy = 0.0
+                sz = 0.0
+                svisc = 0.0
+                scond = 0.0
+                vmax = ci
+                for kk in range(nn):
+                    k = nb[kk]
+                    j = bidx[k]
+                    dx = xi - bx[k]
+                    dy = yi - by[k]
+                    dz = zi - bz[k]
+                    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+                    rinv = 1.0 / r
+                    hj = h[j]
+                    hjinv = 1.0 / hj
+                    dwi = w_dw(kid, r * hinv)[1] * hinv4
+                    dwj = w_dw(kid, r * hjinv)[1] * (hjinv * hjinv * hjinv * hjinv)
+                    ux = vxi - vx[j]
+                    uy = vyi - vy[j]
+                    uz = vzi - vz[j]
+                    vdotr = dx * ux + dy * uy + dz * uz
+                    wij = min(vdotr, 0.0) * rinv
+                    vsig = ci + csnd[j] - 3.0 * wij
+                    vmax = max(vmax, vsig)
+                    rhoij = 0.5 * (rhoi + rho[j])
+                    visc = -0.25 * (ai + avisc[j]) * vsig * wij / rhoij
+                    mj = mass[j]
+                    dwbar = 0.5 * (dwi + dwj)
+                    hfc_visc = mj * visc * dwbar * rinv
+                    hfc = hfc_visc + mj * (pi_ * dwi + pterm[j] * dwj) * rinv
+                    sx -= hfc * dx
+                    sy -= hfc * dy
+                    sz -= hfc * dz
+                    svisc += 0.5 * hfc_visc * vdotr
+                    if cond_alpha > 0.0:
+                        if cond_mode == 0:
+                            vsu = math.sqrt(abs(pri - pres[j]) / rhoij)
+                        else:
+                            vsu = abs(vdotr) * rinv
+                        scond += mj * cond_alpha * vsu * (ui - u[j]) / rhoij * dwbar
+                ax[i] = sx
+                ay[i] = sy
+                az[i] = sz
+                dvisc[i] = svisc
+                dcond[i] = scond
+                vsigmax[i] = vmax
+                nngb[i] = nn
+
+
+def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha,
+                   cond_mode):
+    """Accelerations, viscous and conductive du/dt and the maximum signal velocity of the active
+    (bool mask, original order) particles. Returns (acc (N,3), dudt_visc, dudt_cond, vsigmax, nngb)
+    in original order (zeros for inactive particles)."""
+    order = grid.order
+    n = order.size
+    s_active = active[order].copy()
+    from gadgetpy.sph.density import target_cells
+
+    s_cellr = crad_all[grid.cell]
+    tcells, crad = target_cells(s_active, grid.cell, s_cellr)
+    s = {}
+    for name, arr in (("mass", mass), ("h", h), ("rho", rho), ("pterm", pterm), ("csnd", csnd), ("avisc", avisc),
+                      ("u", u), ("pres", pres)):
+        s[name] = np.ascontiguousarray(arr[order])
+    out = [np.zeros(n) for _ in range(6)]
+    nngb = np.zeros(n, dtype=np.int64)
+    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
+               grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
+               np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], s["rho"], s["pterm"], s["csnd"], s["avisc"],
+               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), out[0], out[1], out[2], out[3],
+               out[4], out[5], nngb, get_num_threads())
+    acc = np.zeros((n, 3))
+    res = [np.zeros(n) for _ in range(3)]
+    nres = np.zeros(n, dtype=np.int64)
+    sel = np.flatnonzero(s_active)
+    dest = order[sel]
+    for d in range(3):
+        acc[dest, d] = out[d][sel]
+    for k in range(3):
+        res[k][dest] = out[3 + k][sel]
+    nres[dest] = nngb[sel]
+    return acc, res[0], res[1], res[2], nres

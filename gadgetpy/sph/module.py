@@ -1,0 +1,316 @@
+"""SPHModule: smoothed particle hydrodynamics plugged into a gadgetpy run.
+
+Evolved variable: the entropic function A = P / rho^gamma of each gas particle (Springel &
+Hernquist 2002), kicked with dA/dt like the velocities; ``sim.particles.u`` is kept equal to
+A rho^(gamma-1) / (gamma-1) after every kick, so the core's thermal energy and the snapshots'
+InternalEnergy are GADGET's. Between kicks, A and v are predicted at the current time as GADGET
+does (A_pred = A + dA/dt (t - t_A), v_pred = v + a (t - t_v)); the module keeps the per-particle
+lag t - t_A itself (kick: lag -= dt, drift: lag += dt), which holds for hierarchical steps too.
+See density.py and forces.py for the equations.
+"""
+import math
+
+import numpy as np
+
+from gadgetpy.errors import ParameterError
+from gadgetpy.modules import Module
+from gadgetpy.sph import kernels
+from gadgetpy.sph.density import compute_densities
+from gadgetpy.sph.forces import compute_forces
+from gadgetpy.sph.neighbours import Grid, reach_radius
+
+DENSITY_KEYS = ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh")
+
+
+def choose_kernel(params):
+    """Kernel id from SPHKernel or the GADGET-4 Config flags (at most one may be on)."""
+    name = params["SPHKernel"]
+    if name:
+        return kernels.kernel_id(name)
+    flags = [(k, kid) for k, kid in (("CUBIC_SPLINE_KERNEL", kernels.CUBIC), ("WENDLAND_C2_KERNEL", kernels.WENDLAND_C2),
+                                     ("WENDLAND_C4_KERNEL", kernels.WENDLAND_C4),
+                                     ("WENDLAND_C6_KERNEL", kernels.WENDLAND_C6)) if params[k]]
+    if len(flags) > 1:
+        raise ParameterError(f"{params.source}: more than one kernel option is on: "
+                             f"{', '.join(k for k, _ in flags)}")
+    return flags[0][1] if flags else kernels.CUBIC
+
+
+class SPHModule(Module):
+    evolves_gas = True
+
+    def __init__(self, sim):
+        p = sim.params
+        self.kid = choose_kernel(p)
+        ndes = p["DesNumNgb"]
+        self.ndes = float(ndes) if ndes is not None else float(kernels.DEFAULT_NGB[self.kid])
+        self.dev = float(p["MaxNumNgbDeviation"])
+        self.alpha_visc = float(p["ArtBulkViscConst"])
+        self.courant = float(p["CourantFac"])
+        self.errtol_int = float(p["ErrTolIntAccuracy"])
+        self.min_hsml_frac = float(p["MinGasHsmlFractional"])
+        self.timedep = bool(p["TIMEDEP_ART_VISC"])
+        self.alpha_min = float(p["ViscosityAlphaMin"])
+        self.decay = float(p["ViscosityDecayLength"])
+        self.balsara = not bool(p["NO_SHEAR_VISCOSITY_LIMITER"])
+        self.isothermal = bool(p["ISOTHERM_EQS"])
+        self.pressure_entropy = bool(p["PRESSURE_ENTROPY_SPH"])
+        if self.pressure_entropy:
+            raise ParameterError(f"{p.source}: PRESSURE_ENTROPY_SPH: pressure-entropy SPH is not in this version of "
+                                 "gadgetpy yet (density-entropy SPH is)")
+        self.cond_alpha = float(p["ArtCondConst"])
+        mode = p["ArtCondSignalVelocity"]
+        if mode == "auto":
+            mode = "velocity" if bool(p["SELFGRAVITY"]) else "pressure"
+        self.cond_mode = 0 if mode == "pressure" else 1
+        bias_on = bool(p["WENDLAND_BIAS_CORRECTION"])
+        self.bias = kernels.self_bias(self.kid, self.ndes) if bias_on else 0.0
+        self.gamma = 1.0 if self.isothermal else float(sim.gamma)
+        u_min = float(p["MinEgySpec"])
+        t_min = float(p["MinGasTemp"])
+        if t_min > 0:
+            u_min = max(u_min, sim.units.u_from_temperature(t_min, float(sim.gamma)))
+        self.u_min = u_min
+        if self.ndes <= self.dev:
+            raise ParameterError(f"{p.source}: MaxNumNgbDeviation = {self.dev} must be below DesNumNgb = {self.ndes}")
+        scheme = "density-entropy SPH (Springel & Hernquist 2002)"
+        visc = ("time-dependent viscosity (Morris & Monaghan 1997)" if self.timedep
+                else f"viscosity alpha {self.alpha_visc:g}") + (", Balsara switch" if self.balsara else "")
+        cond = f"; conduction alpha_u {self.cond_alpha:g} ({mode})" if self.cond_alpha > 0 else ""
+        eos = "; isothermal" if self.isothermal else ""
+        self.name = f"SPH ({scheme}; {kernels.NAMES[self.kid]} kernel, {self.ndes:g} neighbours; {visc}{cond}{eos})"
+        sim.kernel_name = kernels.NAMES[self.kid]
+        self.lag = None
+        self.stats = {"density_rounds": 0, "interactions": 0.0, "updates": 0}
+
+    # ------------------------------------------------------------------------ set-up
+    def setup(self, sim):
+        p = sim.particles
+        resumed = p.has("entropy")
+        for name in ("rho", "hsml", "pressure", "entropy", "dAdt"):
+            p.allocate(name)
+        if self.timedep:
+            p.allocate("alpha")
+        ng = int(p.npart[0])
+        self.ng = ng
+        self.gas = p.slice(0)
+        for k in ("f", "divv", "curl", "vsig", "csnd"):
+            setattr(self, k, np.zeros(ng))
+        self.lag = np.zeros(ng)
+        self.hmin = self._hmin(sim)
+        if resumed:
+            return
+        if self.timedep:
+            p.alpha[:] = self.alpha_min
+        p.hsml[:] = self._initial_h(sim)
+        mask = np.ones(ng, dtype=np.bool_)
+        self._density(sim, mask, p.vel[self.gas])
+        if self.isothermal:
+            p.entropy[:] = p.u
+        else:
+            p.entropy[:] = (self.gamma - 1.0) * p.u / p.rho ** (self.gamma - 1.0)
+        p.dAdt[:] = 0.0
+        self._set_u(sim, np.arange(ng))
+
+    def _hmin(self, sim):
+        if self.min_hsml_frac <= 0:
+            return 0.0
+        from gadgetpy.gravity.module import softening_per_type
+        from gadgetpy.gravity.softening import support_radius
+
+        eps = softening_per_type(sim.params, 1.0, False, sim.particles.npart)[0]
+        return float(self.min_hsml_frac * support_radius(eps))
+
+    def _initial_h(self, sim):
+        """A first guess from the number density of a coarse grid (the iteration does the rest)."""
+        p = sim.particles
+        pos = p.pos[self.gas]
+        ng = self.ng
+        if sim.boxsize is not None:
+            volume = float(np.prod(sim.boxsize))
+        else:
+            ext = np.maximum(pos.max(axis=0) - pos.min(axis=0), 1e-300)
+            volume = float(np.prod(ext))
+        h_mean = (3.0 * self.ndes * volume / (4.0 * math.pi * max(ng, 1))) ** (1.0 / 3.0)
+        grid = Grid(pos, sim.boxsize, 2.0 * h_mean, max_cells=max(ng // 16, 1))
+        counts = np.diff(grid.cell_start)
+        cell_volume = float(np.prod(grid.cs))
+        n_loc = np.maximum(counts[grid.cell], 1) / cell_volume
+        h = np.empty(ng)
+        h[grid.order] = (3.0 * self.ndes / (4.0 * math.pi * n_loc)) ** (1.0 / 3.0)
+        return np.maximum(h, self.hmin)
+
+    def _hmax_allowed(self, sim):
+        if sim.boxsize is not None:
+            return 8.0 * float(np.max(sim.boxsize))
+        pos = sim.particles.pos[self.gas]
+        return 2.0 * float(np.linalg.norm(pos.max(axis=0) - pos.min(axis=0))) + 1e-300
+
+    # ------------------------------------------------------------------------ loops
+    def _grid(self, sim):
+        p = sim.particles
+        cs = 1.1 * float(np.median(p.hsml)) if self.ng else 1.0
+        return Grid(p.pos[self.gas], sim.boxsize, cs)
+
+    def _density(self, sim, mask, vpred, grid=None):
+        p = sim.particles
+        grid = grid if grid is not None else self._grid(sim)
+        out = {"h": p.hsml, "rho": p.rho, "f": self.f, "divv": self.divv, "curl": self.curl,
+               "nngb": np.zeros(self.ng), "y": np.zeros(self.ng), "dydh": np.zeros(self.ng)}
+        rounds = compute_densities(grid, vpred, p.mass[self.gas], None, mask, p.hsml.copy(), out, self.kid,
+                                   self.ndes, self.dev, self.hmin, self.bias, p.ids[self.gas],
+                                   self._hmax_allowed(sim))
+        self.stats["density_rounds"] += rounds
+        self.nngb = out["nngb"]
+        return grid
+
+    def _pressure(self, sim, entropy):
+        rho = sim.particles.rho
+        return entropy * rho ** self.gamma
+
+    def _set_u(self, sim, idx):
+        """u = A_pred rho^(gamma-1) / (gamma-1) with A predicted at the current time, so that the
+        energy log and snapshots (written after the first half kick) see synchronised values."""
+        p = sim.particles
+        if self.isothermal:
+            return
+        a = np.maximum(p.entropy[idx] + p.dAdt[idx] * self.lag[idx], 0.5 * p.entropy[idx])
+        p.u[idx] = a * p.rho[idx] ** (self.gamma - 1.0) / (self.gamma - 1.0)
+
+    def _gas_active_aligned(self, sim, active):
+        """Gas indices (gas-relative) among ``active`` and the boolean selector into ``active``."""
+        act = np.asarray(active, dtype=np.int64)
+        sel = (act >= self.gas.start) & (act < self.gas.stop)
+        return act[sel] - self.gas.start, sel
+
+    def _gas_active(self, sim, active):
+        g0, g1 = self.gas.start, self.gas.stop
+        act = np.asarray(active, dtype=np.int64)
+        act = act[(act >= g0) & (act < g1)] - g0
+        mask = np.zeros(self.ng, dtype=np.bool_)
+        mask[act] = True
+        return act, mask
+
+    def compute_forces(self, sim, active):
+        if self.ng == 0:
+            return
+        p = sim.particles
+        act, mask = self._gas_active(sim, active)
+        if act.size == 0:
+            return
+        g = self.gas
+        vpred = p.vel_pred[g] if p.has("vel_pred") else p.vel[g]
+        grid = self._density(sim, mask, vpred)
+        a_pred = self._predicted_entropy(sim)
+        pres = self._pressure(sim, a_pred)
+        rho = p.rho
+        h = p.hsml
+        csnd = np.sqrt(self.gamma * pres / rho)
+        self.csnd = csnd
+        pterm = self.f * pres / rho**2
+        alpha = p.alpha if self.timedep else np.full(self.ng, self.alpha_visc)
+        if self.balsara:
+            adiv = np.abs(self.divv)
+            bal = adiv / (adiv + self.curl + 1e-4 * csnd / h)
+        else:
+            bal = np.ones(self.ng)
+        avisc = alpha * bal
+        u_pred = pres / (rho * (self.gamma - 1.0)) if not self.isothermal else p.u
+        hcell = grid.cell_max(h[grid.order])
+        crad = reach_radius(hcell, grid.cell_start, grid.nc, grid.cs, grid.periodic)
+        acc, dvisc, dcond, vsig, nngb = compute_forces(grid, hcell, crad, vpred, p.mass[g], h, rho, pterm, csnd,
+                                                      avisc, u_pred, pres, mask, self.kid, self.cond_alpha,
+                                                      self.cond_mode)
+        p.acc[g.start + act] += acc[act]
+        self.vsig[act] = vsig[act]
+        if not self.isothermal:
+            p.dAdt[act] = (self.gamma - 1.0) / rho[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
+        self.stats["interactions"] += float(nngb[act].sum())
+        self.stats["updates"] += int(act.size)
+
+    def _predicted_entropy(self, sim):
+        p = sim.particles
+        a = p.entropy + p.dAdt * self.lag
+        return np.maximum(a, 0.5 * p.entropy)
+
+    # ------------------------------------------------------------------------ time integration
+    def kick(self, sim, active, dt):
+        if self.ng == 0:
+            return
+        p = sim.particles
+        act, sel = self._gas_active_aligned(sim, active)
+        dt = np.broadcast_to(np.asarray(dt, dtype=np.float64), (len(active),))[sel]
+        if not self.isothermal:
+            a = p.entropy[act]
+            da = p.dAdt[act] * dt
+            # GADGET-2 kick: an entropy decrease (conduction) of more than half halves A instead;
+            # a negative dt (the limiter taking back part of a kick) is applied as it is
+            a = np.where((da > -0.5 * a) | (dt < 0), a + da, 0.5 * a)
+            if self.u_min > 0:
+                a_min = (self.gamma - 1.0) * self.u_min / p.rho[act] ** (self.gamma - 1.0)
+                a = np.maximum(a, a_min)
+            p.entropy[act] = a
+        if self.timedep:
+            self._kick_alpha(sim, act, dt)
+        self.lag[act] -= dt
+        self._set_u(sim, act)
+
+    def _kick_alpha(self, sim, act, dt):
+        """d alpha/dt = -(alpha - alpha_min) / tau + S (alpha_max - alpha), S = max(-div v, 0),
+        tau = h / (2 l c) (Morris & Monaghan 1997; Rosswog et al. 2000), integrated implicitly
+        so that alpha stays in [alpha_min, alpha_max] for any dt."""
+        p = sim.particles
+        h = p.hsml[act]
+        c = np.maximum(self.csnd[act], 1e-300)
+        inv_tau = 2.0 * self.decay * c / h
+        s = np.maximum(-self.divv[act], 0.0)
+        a = p.alpha[act]
+        dt = np.maximum(dt, 0.0)  # a taken-back kick leaves alpha alone
+        a_new = (a + dt * (inv_tau * self.alpha_min + s * self.alpha_visc)) / (1.0 + dt * (inv_tau + s))
+        p.alpha[act] = np.clip(a_new, self.alpha_min, max(self.alpha_visc, self.alpha_min))
+
+    def drift(self, sim, dt):
+        if self.ng == 0:
+            return
+        p = sim.particles
+        self.lag += dt
+        # GADGET-2 drift of density and smoothing length (guesses for the next density loop)
+        fac = np.clip(self.divv * dt, -1.0, 1.0)
+        p.rho *= np.exp(-fac)
+        p.hsml *= np.exp(fac / 3.0)
+        self._set_u(sim, slice(None))
+
+    def timestep_limit(self, sim, active):
+        """GADGET-4's hydro step (timestep.cc get_timestep_hydro), h the support radius:
+        the smallest of the Courant step 2 CourantFac h / v_sig,max, the kinematic step
+        sqrt(2 ErrTolIntAccuracy h / |a|) with the total acceleration, and the smoothing-length
+        step CourantFac |h / (dh/dt)| = 3 CourantFac / |div v|."""
+        p = sim.particles
+        active = np.asarray(active, dtype=np.int64)
+        out = np.full(active.size, np.inf)
+        gi, sel = self._gas_active_aligned(sim, active)
+        h = p.hsml[gi]
+        with np.errstate(divide="ignore"):
+            dt = 2.0 * self.courant * h / np.where(self.vsig[gi] > 0, self.vsig[gi], 0.0)
+            acc = np.sqrt(np.einsum("ij,ij->i", p.acc[self.gas.start + gi], p.acc[self.gas.start + gi]))
+            dt = np.minimum(dt, np.sqrt(2.0 * self.errtol_int * h / acc))
+            dt = np.minimum(dt, 3.0 * self.courant / np.abs(self.divv[gi]))
+        out[sel] = dt
+        return out
+
+    def energies(self, sim):
+        return {}
+
+    def before_snapshot(self, sim):
+        p = sim.particles
+        if self.ng:
+            p.pressure[:] = self._pressure(sim, self._predicted_entropy(sim))
+
+    def restart_state(self):
+        return {"lag": self.lag, "f": self.f, "divv": self.divv, "curl": self.curl, "vsig": self.vsig,
+                "csnd": self.csnd}
+
+    def restore_state(self, state):
+        for k in ("lag", "f", "divv", "curl", "vsig", "csnd"):
+            if k in state:
+                setattr(self, k, np.asarray(state[k], dtype=np.float64).copy())

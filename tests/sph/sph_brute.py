@@ -1,0 +1,66 @@
+"""Helpers of the SPH tests: brute-force (O(N^2) numpy) twins of the interaction loops."""
+import numpy as np
+
+from gadgetpy.sph import kernels
+
+
+def min_image(dx, box):
+    if box is None:
+        return dx
+    return dx - box * np.round(dx / box)
+
+
+def brute_density(pos, vel, mass, h, kid, box, bias=0.0):
+    """rho, f, div v, |curl v|, N(h) at given h, summing over all pairs (minimum image: valid
+    for h < box / 2)."""
+    n = len(pos)
+    dx = min_image(pos[:, None, :] - pos[None, :, :], box)
+    r = np.sqrt((dx**2).sum(-1))
+    q = r / h[:, None]
+    w, dw = kernels.kernel_values(kid, q.ravel())
+    w = w.reshape(n, n)
+    dw = dw.reshape(n, n)
+    h3 = h[:, None] ** 3
+    rho = (mass[None, :] * w / h3).sum(1)
+    drho = (mass[None, :] * (-(3 * w + q * dw)) / h3 / h[:, None]).sum(1)
+    w0 = kernels.kernel_values(kid, np.zeros(1))[0][0]
+    rho -= bias * mass * w0 / h**3
+    drho += 3 * bias * mass * w0 / h**4
+    f = 1.0 / (1.0 + h * drho / (3 * rho))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fac = np.where(r > 0, mass[None, :] * dw / h[:, None] ** 4 / r, 0.0)
+    dv = vel[:, None, :] - vel[None, :, :]
+    divv = -(fac * (dx * dv).sum(-1)).sum(1) / rho
+    curl = np.linalg.norm((fac[..., None] * np.cross(dx, dv)).sum(1), axis=1) / rho
+    nngb = 4 * np.pi / 3 * w.sum(1)
+    return rho, f, divv, curl, nngb
+
+
+def brute_forces(pos, vel, mass, h, rho, pterm, csnd, avisc, u, pres, kid, box, cond_alpha=0.0, cond_mode=0):
+    """Accelerations, viscous and conductive du/dt, max signal velocity by all pairs."""
+    n = len(pos)
+    dx = min_image(pos[:, None, :] - pos[None, :, :], box)
+    r = np.sqrt((dx**2).sum(-1))
+    near = (r > 0) & (r < np.maximum(h[:, None], h[None, :]))
+    rs = np.where(near, r, 1.0)
+    dwi = kernels.kernel_values(kid, (rs / h[:, None]).ravel())[1].reshape(n, n) / h[:, None] ** 4
+    dwj = kernels.kernel_values(kid, (rs / h[None, :]).ravel())[1].reshape(n, n) / h[None, :] ** 4
+    dv = vel[:, None, :] - vel[None, :, :]
+    vdotr = (dx * dv).sum(-1)
+    wij = np.minimum(vdotr, 0) / rs
+    vsig = csnd[:, None] + csnd[None, :] - 3 * wij
+    rhoij = 0.5 * (rho[:, None] + rho[None, :])
+    visc = -0.25 * (avisc[:, None] + avisc[None, :]) * vsig * wij / rhoij
+    dwbar = 0.5 * (dwi + dwj)
+    hfc_visc = mass[None, :] * visc * dwbar / rs
+    hfc = hfc_visc + mass[None, :] * (pterm[:, None] * dwi + pterm[None, :] * dwj) / rs
+    hfc = np.where(near, hfc, 0.0)
+    acc = -(hfc[..., None] * dx).sum(1)
+    dvisc = np.where(near, 0.5 * hfc_visc * vdotr, 0.0).sum(1)
+    if cond_mode == 0:
+        vsu = np.sqrt(np.abs(pres[:, None] - pres[None, :]) / rhoij)
+    else:
+        vsu = np.abs(vdotr) / rs
+    dcond = np.where(near, mass[None, :] * cond_alpha * vsu * (u[:, None] - u[None, :]) / rhoij * dwbar, 0.0).sum(1)
+    vmax = np.maximum(np.where(near, vsig, 0.0).max(1), csnd)
+    return acc, dvisc, dcond, vmax

@@ -1,0 +1,145 @@
+"""Kernels, neighbour search and the density loop against analytic values and brute force."""
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from gadgetpy.errors import UserError
+from gadgetpy.ic.lattice import lattice_positions
+from gadgetpy.sph import kernels
+from gadgetpy.sph.density import compute_densities
+from gadgetpy.sph.neighbours import Grid
+
+from sph_brute import brute_density
+
+KIDS = list(kernels.NAMES)
+
+
+@pytest.mark.parametrize("kid", KIDS)
+def test_kernel_normalised(kid):
+    # 4 pi int_0^1 w(q) q^2 dq = 1: quadrature with the pieces' break points, error ~1e-14
+    f = lambda q: 4 * np.pi * q * q * kernels.kernel_values(kid, np.array([q]))[0][0]  # noqa: E731
+    total = quad(f, 0, 1, points=[1 / 3, 0.5, 2 / 3], epsabs=1e-13, epsrel=1e-13, limit=200)[0]
+    assert abs(total - 1.0) < 1e-12
+
+
+@pytest.mark.parametrize("kid", KIDS)
+def test_kernel_gradient_matches_finite_differences(kid):
+    q = np.linspace(0.003, 1.2, 400)
+    w, dw = kernels.kernel_values(kid, q)
+    eps = 1e-6
+    fd = (kernels.kernel_values(kid, q + eps)[0] - kernels.kernel_values(kid, q - eps)[0]) / (2 * eps)
+    # central differences: error ~ eps^2 w''' ~ 1e-10 (the kernels are C2 at least, C1 for the
+    # cubic spline's w'' jump at 1/2, where the difference is still O(eps) ~ 1e-5 relative)
+    assert np.allclose(dw, fd, rtol=0, atol=2e-5 * np.abs(dw).max())
+    assert np.all(w[q >= 1] == 0) and np.all(dw[q >= 1] == 0)
+
+
+def _density(pos, mass, vel, box, kid, ndes, dev=0.01, hguess=None, hmin=0.0, bias=None):
+    n = len(pos)
+    if bias is None:
+        bias = kernels.self_bias(kid, ndes)
+    vol = np.prod(box) if box is not None else np.prod(np.ptp(pos, axis=0))
+    h0 = (3 * ndes * vol / (4 * np.pi * n)) ** (1 / 3)
+    grid = Grid(pos, box, 1.1 * h0)
+    out = {k: np.zeros(n) for k in ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh")}
+    hg = np.full(n, 0.7 * h0) if hguess is None else hguess
+    hmax = 8 * np.max(box) if box is not None else 2 * np.linalg.norm(np.ptp(pos, axis=0))
+    compute_densities(grid, vel, mass, None, np.ones(n, bool), hg, out, kid, ndes, dev, hmin, bias,
+                      np.arange(1, n + 1), hmax)
+    return out
+
+
+@pytest.mark.parametrize("kid", KIDS)
+def test_lattice_density(kid):
+    """A uniform lattice (rho = 1) at the kernel's default neighbour number: |rho - 1| < 1e-3.
+    The cubic spline at 64 neighbours misses it (-1.11e-3: the kernel's discretisation error on
+    a cubic lattice, reproduced by brute force below; 57-63 neighbours give < 1e-3)."""
+    ndes = kernels.DEFAULT_NGB[kid]
+    pos = lattice_positions(12, 1.0)
+    n = len(pos)
+    mass = np.full(n, 1.0 / n)
+    out = _density(pos, mass, np.zeros((n, 3)), np.ones(3), kid, ndes)
+    assert np.all(np.abs(out["nngb"] - ndes) <= 0.01)
+    err = np.abs(out["rho"] - 1.0).max()
+    if kid == kernels.CUBIC:
+        assert abs(err - 1.112e-3) < 2e-5
+        out60 = _density(pos, mass, np.zeros((n, 3)), np.ones(3), kid, 60)
+        assert np.abs(out60["rho"] - 1.0).max() < 1e-3
+    else:
+        assert err < 1e-3
+
+
+@pytest.mark.parametrize("kid", KIDS)
+def test_density_matches_brute_force(kid):
+    rng = np.random.default_rng(kid)
+    n = 1500
+    box = np.array([1.0, 1.0, 0.5])  # a stretched periodic box
+    pos = rng.uniform(0, 1, (n, 3)) * box
+    vel = rng.normal(0, 1, (n, 3))
+    mass = rng.uniform(0.5, 1.5, n) / n
+    ndes = 40 if kid < 2 else 50
+    out = _density(pos, mass, vel, box, kid, ndes, dev=0.1)
+    assert out["h"].max() < 0.25  # minimum image of the twin valid
+    rho, f, divv, curl, nngb = brute_density(pos, vel, mass, out["h"], kid, box, kernels.self_bias(kid, ndes))
+    assert np.allclose(out["rho"], rho, rtol=1e-12)
+    assert np.allclose(out["f"], f, rtol=1e-11)
+    assert np.allclose(out["divv"], divv, rtol=1e-10, atol=1e-10 * np.abs(divv).max())
+    assert np.allclose(out["curl"], curl, rtol=1e-10, atol=1e-10 * np.abs(curl).max())
+    assert np.allclose(out["nngb"], nngb, rtol=1e-12)
+    assert np.all(np.abs(nngb - ndes) <= 0.1)
+
+
+def test_h_converges_on_clustered_set_open_boundaries():
+    """A Plummer-like cluster (density contrast ~1e6 between centre and edge), no box: every
+    particle's weighted neighbour number within MaxNumNgbDeviation, and equal to the brute force."""
+    rng = np.random.default_rng(5)
+    n = 3000
+    x = rng.uniform(0, 1, n)
+    r = 0.1 / np.sqrt(x ** (-2 / 3) - 1 + 1e-12)
+    r = np.minimum(r, 20.0)
+    d = rng.normal(size=(n, 3))
+    pos = d / np.linalg.norm(d, axis=1)[:, None] * r[:, None]
+    mass = np.full(n, 1.0 / n)
+    out = _density(pos, mass, np.zeros((n, 3)), None, kernels.CUBIC, 64, dev=1.0)
+    assert np.all(np.abs(out["nngb"] - 64) <= 1.0)
+    assert out["rho"].max() / out["rho"].min() > 1e5
+    rho, f, _, _, nngb = brute_density(pos, np.zeros((n, 3)), mass, out["h"], kernels.CUBIC, None)
+    assert np.allclose(out["rho"], rho, rtol=1e-12)
+    assert np.allclose(out["nngb"], nngb, rtol=1e-12)
+
+
+def test_h_converges_from_bad_guesses_and_is_deterministic():
+    rng = np.random.default_rng(2)
+    pos = lattice_positions(10, 1.0) + rng.normal(0, 0.02, (1000, 3))
+    pos %= 1.0
+    mass = np.full(1000, 1e-3)
+    hg = rng.uniform(0.001, 2.0, 1000)  # guesses off by up to a factor 100
+    a = _density(pos, mass, np.zeros((1000, 3)), np.ones(3), kernels.WENDLAND_C2, 100, dev=0.5, hguess=hg)
+    b = _density(pos, mass, np.zeros((1000, 3)), np.ones(3), kernels.WENDLAND_C2, 100, dev=0.5, hguess=hg)
+    assert np.all(np.abs(a["nngb"] - 100) <= 0.5)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_min_hsml_floor():
+    pos = lattice_positions(8, 1.0)
+    mass = np.full(512, 1 / 512)
+    out = _density(pos, mass, np.zeros((512, 3)), np.ones(3), kernels.CUBIC, 64, hmin=0.5)
+    assert np.all(out["h"] == 0.5)
+
+
+def test_tiny_periodic_box_sees_its_images():
+    """8 particles in a periodic box with 64 desired neighbours: h grows over the periodic images."""
+    pos = lattice_positions(2, 1.0)
+    mass = np.full(8, 1 / 8)
+    out = _density(pos, mass, np.zeros((8, 3)), np.ones(3), kernels.CUBIC, 64, dev=0.5)
+    assert np.all(np.abs(out["nngb"] - 64) <= 0.5)
+    assert abs(out["rho"].mean() - 1.0) < 0.05
+
+
+def test_too_few_particles_stops_with_id_and_h():
+    # 5 particles in open space: even h -> infinity gives only (4 pi / 3) w(0) 5 = 53 < 64
+    # weighted neighbours, so no h exists; the iteration must stop, not hang
+    pos = np.random.default_rng(1).uniform(0, 1, (5, 3))
+    mass = np.full(5, 0.2)
+    with pytest.raises(UserError, match=r"gas particle ID \d+ .*cannot find its neighbours: smoothing length h ="):
+        _density(pos, mass, np.zeros((5, 3)), None, kernels.CUBIC, 64, dev=1.0)
