@@ -106,26 +106,35 @@ def tophat_window(x):
     return np.where(small, 1.0 - x * x / 10.0, w)
 
 
-# quadrature in ln k: from 1e-6 to 1e4 h/Mpc, 2^14 intervals with Simpson's rule. For sigma(R)
-# with R >= 0.01 Mpc/h and P ~ k^ns T^2 the integrand is smooth on this grid (the top-hat
-# oscillations at kR ~ 1e2 have ~70 points per period at R = 8); relative error < 1e-9.
-_LNK = np.linspace(math.log(1e-6), math.log(1e4), 2**14 + 1)
-
-
 def _simpson(y, dx):
     return dx / 3.0 * (y[0] + y[-1] + 4.0 * y[1:-1:2].sum() + 2.0 * y[2:-1:2].sum())
 
 
-def sigma_of_r(pk, radius, lnk=_LNK):
+# sigma^2(R) = 1/(2 pi^2) int k^3 P(k) W^2(kR) dln k, by Simpson's rule in ln x, x = kR, on the
+# same x nodes for every R (so that the discretisation error varies smoothly with R and
+# dln sigma / dln M by differences is accurate), in two parts: x = 1e-7 to X_SPLIT = 100 with
+# 2^13 intervals (>= 12 points per oscillation of W^2 at the top end), and the tail beyond with
+# W^2 replaced by its average over an oscillation, 4.5 / x^4 (W ~ -3 cos x / x^2; the error of
+# that is O(1/x) of a tail that is < 1e-6 of sigma^2 for CDM spectra), up to x = 1e6.
+# Checked against adaptive quadrature for EH98: relative error of sigma < 1e-8 for 0.05 <= R <= 30.
+X_SPLIT = 100.0
+_LNX_MAIN = np.linspace(math.log(1e-7), math.log(X_SPLIT), 2**13 + 1)
+_LNX_TAIL = np.linspace(math.log(X_SPLIT), math.log(1e6), 2**10 + 1)
+_W2_MAIN = tophat_window(np.exp(_LNX_MAIN)) ** 2
+_W2_TAIL = 4.5 / np.exp(_LNX_TAIL) ** 4
+
+
+def sigma_of_r(pk, radius):
     """Top-hat rms fluctuation sigma(R) = [1/(2 pi^2) int k^3 P(k) W^2(kR) dln k]^(1/2); R in Mpc/h,
     pk a callable of k in h/Mpc. radius may be an array."""
-    k = np.exp(lnk)
-    p = pk(k)
     r = np.atleast_1d(np.asarray(radius, dtype=np.float64))
     out = np.empty(len(r))
     for i, ri in enumerate(r):
-        integrand = k**3 * p * tophat_window(k * ri) ** 2 / (2.0 * math.pi**2)
-        out[i] = math.sqrt(_simpson(integrand, lnk[1] - lnk[0]))
+        total = 0.0
+        for lnx, w2 in ((_LNX_MAIN, _W2_MAIN), (_LNX_TAIL, _W2_TAIL)):
+            k = np.exp(lnx) / ri
+            total += _simpson(k**3 * pk(k) * w2, lnx[1] - lnx[0])
+        out[i] = math.sqrt(total / (2.0 * math.pi**2))
     return out if np.ndim(radius) else float(out[0])
 
 
@@ -182,3 +191,22 @@ def read_power_table(path):
         raise UserError(f"{path}: power spectrum table must have finite, positive P and positive, "
                         "strictly increasing k")
     return k, p
+
+
+def snapshot_cosmology(header, parameters):
+    """What the analysis scripts need from a snapshot's (or fof_tab's) Header and /Parameters:
+    dict with omega0, omega_lambda, omega_b, h, a (Time), growth D(a), mpch_per_length (Mpc/h per
+    code length, taking code lengths in 1/h units as GADGET does) and msunh_per_mass."""
+    from gadgetpy import units as u
+    from gadgetpy.cosmology import Cosmology
+
+    def get(key, default):
+        return float(parameters.get(key, header.get(key, default)))
+
+    omega0, omega_lambda = get("Omega0", 0.0), get("OmegaLambda", 0.0)
+    a = float(header.get("Time", 1.0))
+    growth = Cosmology(omega0, omega_lambda, 1.0).growth_factor(a) if omega0 > 0 else float("nan")
+    return {"omega0": omega0, "omega_lambda": omega_lambda, "omega_b": get("OmegaBaryon", 0.0),
+            "h": get("HubbleParam", 0.7), "a": a, "growth": growth,
+            "mpch_per_length": get("UnitLength_in_cm", 3.085678e21) / u.CM_PER_MPC,
+            "msunh_per_mass": get("UnitMass_in_g", 1.989e43) / u.SOLAR_MASS}
