@@ -21,6 +21,11 @@ A node is always opened
   correction, applied at the node's nearest image, stays in its smooth domain.
 Periodic boxes use the nearest image plus the Ewald correction (``ewald.py``) for every node
 and particle interaction, like GADGET-2.
+
+Speed: the sources of a group are copied into contiguous buffers and the loop over the group's
+targets is the innermost one, with branch-free arithmetic, so LLVM vectorises it (AVX2/512)
+without reassociating any sum (fastmath stays off); error_model="numpy" removes numba's
+division-by-zero checks, and no array is reassigned inside the walk loop (reference counting).
 """
 import math
 
@@ -28,7 +33,6 @@ import numpy as np
 from numba import njit, prange
 
 from gadgetpy.gravity.ewald import interpolate
-from gadgetpy.gravity.softening import spline_kernel
 
 
 @njit(cache=True)
@@ -47,13 +51,6 @@ def make_groups(count, nxt, groupsize):
         else:
             i += 1
     return out[:ng].copy()
-
-
-@njit(cache=True)
-def _grow(a, cap):
-    b = np.empty(cap, dtype=a.dtype)
-    b[: a.shape[0]] = a
-    return b
 
 
 @njit(cache=True, inline="always")
@@ -150,6 +147,21 @@ def _wrapv(d, L, half):
     return d - L * (d > half) + L * (d < -half)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _ewald_add(tb, t, sx, sy, sz, m, L, half, ewtable, halfinv, ewen):
+    """Nearest-image displacement of target t from a source, after adding the source's Ewald
+    correction (force and potential) to the target's sums."""
+    dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+    dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+    dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+    cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
+    tb[4, t] += m * cx
+    tb[5, t] += m * cy
+    tb[6, t] += m * cz
+    tb[7, t] += m * cp
+    return dx, dy, dz
+
+
 @njit(cache=True, error_model="numpy")
 def _quad_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
     """Accelerations/potentials from point masses with quadrupoles src (ns, 10): com xyz, M,
@@ -168,14 +180,7 @@ def _quad_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
         qyz = src[j, 9]
         if periodic:
             for t in range(nt):
-                dx = _wrapv(tb[0, t] - sx, L[0], half[0])
-                dy = _wrapv(tb[1, t] - sy, L[1], half[1])
-                dz = _wrapv(tb[2, t] - sz, L[2], half[2])
-                cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
-                tb[4, t] += m * cx
-                tb[5, t] += m * cy
-                tb[6, t] += m * cz
-                tb[7, t] += m * cp
+                dx, dy, dz = _ewald_add(tb, t, sx, sy, sz, m, L, half, ewtable, halfinv, ewen)
                 _quad_one(tb, t, dx, dy, dz, m, qxx, qyy, qzz, qxy, qxz, qyz)
         else:
             for t in range(nt):
@@ -212,14 +217,7 @@ def _point_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
         m = src[j, 3]
         if periodic:
             for t in range(nt):
-                dx = _wrapv(tb[0, t] - sx, L[0], half[0])
-                dy = _wrapv(tb[1, t] - sy, L[1], half[1])
-                dz = _wrapv(tb[2, t] - sz, L[2], half[2])
-                cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
-                tb[4, t] += m * cx
-                tb[5, t] += m * cy
-                tb[6, t] += m * cz
-                tb[7, t] += m * cp
+                dx, dy, dz = _ewald_add(tb, t, sx, sy, sz, m, L, half, ewtable, halfinv, ewen)
                 _point_one(tb, t, dx, dy, dz, m)
         else:
             for t in range(nt):
@@ -252,14 +250,7 @@ def _soft_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
         hj = src[j, 4]
         if periodic:
             for t in range(nt):
-                dx = _wrapv(tb[0, t] - sx, L[0], half[0])
-                dy = _wrapv(tb[1, t] - sy, L[1], half[1])
-                dz = _wrapv(tb[2, t] - sz, L[2], half[2])
-                cx, cy, cz, cp = interpolate(dx, dy, dz, ewtable, halfinv, ewen)
-                tb[4, t] += m * cx
-                tb[5, t] += m * cy
-                tb[6, t] += m * cz
-                tb[7, t] += m * cp
+                dx, dy, dz = _ewald_add(tb, t, sx, sy, sz, m, L, half, ewtable, halfinv, ewen)
                 nzero += _soft_one(tb, t, dx, dy, dz, m, max(tb[3, t], hj))
         else:
             for t in range(nt):
