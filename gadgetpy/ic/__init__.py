@@ -13,8 +13,12 @@ SCENES = {
     "plummer": ("gadgetpy.ic.plummer", "Plummer sphere in equilibrium (gravity only)"),
     "sod": ("gadgetpy.ic.sod", "3D Sod shock tube from two lattices of equal-mass particles"),
     "sedov": ("gadgetpy.ic.sedov", "3D Sedov-Taylor blast: energy in the central particles of a lattice"),
+    "noh": ("gadgetpy.ic.noh", "3D Noh implosion: cold gas streaming radially inwards at |v| = 1"),
+    "gresho": ("gadgetpy.ic.gresho", "Gresho-Chan vortex as a thin 3D slab (steady rotation against pressure)"),
     "cosmo-box": ("gadgetpy.ic.cosmo_box", "cosmological box: Gaussian random field (Eisenstein & Hu 1998 P(k)), "
                   "Zel'dovich or 2LPT displacements (dark matter, optionally gas)"),
+    "zeldovich": ("gadgetpy.ic.zeldovich", "Zel'dovich pancake: one plane sine wave in an Einstein-de Sitter box "
+                  "(analytic solution until the caustic)"),
 }
 
 

@@ -62,9 +62,25 @@ def add_arguments(parser):
     parser.add_argument("--lpt", type=int, choices=(1, 2), default=2, help="1: Zel'dovich, 2: 2LPT (default 2)")
     parser.add_argument("--temperature", type=float, default=None,
                         help="initial gas temperature in K (default: T_CMB (1+z), adiabatic below z=150)")
+    add_unit_arguments(parser)
+
+
+def add_unit_arguments(parser):
+    """GADGET's usual cosmological units (kpc/h, 1e10 Msun/h, km/s); shared by the comoving scenes."""
     parser.add_argument("--unit-length-in-cm", type=float, default=3.085678e21, help="UnitLength_in_cm (kpc/h)")
     parser.add_argument("--unit-mass-in-g", type=float, default=1.989e43, help="UnitMass_in_g (1e10 Msun/h)")
     parser.add_argument("--unit-velocity-in-cm-per-s", type=float, default=1e5, help="UnitVelocity_in_cm_per_s (km/s)")
+
+
+def comoving_snapshot(particles, args, a, redshift, box, mass_table, omega0, omega_lambda, omega_b, h):
+    """SnapshotData of comoving ICs, self-describing: cosmology and units in the Header and /Parameters."""
+    header = {"Time": a, "Redshift": redshift, "BoxSize": box, "MassTable": mass_table,
+              "Omega0": omega0, "OmegaLambda": omega_lambda, "HubbleParam": h}
+    parameters = {"Omega0": omega0, "OmegaLambda": omega_lambda, "OmegaBaryon": omega_b, "HubbleParam": h,
+                  "ComovingIntegrationOn": 1, "BoxSize": box, "TimeBegin": a,
+                  "UnitLength_in_cm": args.unit_length_in_cm, "UnitMass_in_g": args.unit_mass_in_g,
+                  "UnitVelocity_in_cm_per_s": args.unit_velocity_in_cm_per_s}
+    return SnapshotData(header=header, particles=particles, parameters=parameters, config={"PERIODIC": 1})
 
 
 # ------------------------------------------------------------------------------- the field
@@ -231,10 +247,5 @@ def make(args):
     pos, vel = particles(0.0)
     parts[1] = {"Coordinates": pos, "Velocities": vel,
                 "ParticleIDs": np.arange(first_id, first_id + n3, dtype=np.uint64)}
-    header = {"Time": a, "Redshift": args.redshift, "BoxSize": box, "MassTable": mass_table,
-              "Omega0": args.omega0, "OmegaLambda": args.omega_lambda, "HubbleParam": args.hubble_param}
-    parameters = {"Omega0": args.omega0, "OmegaLambda": args.omega_lambda, "OmegaBaryon": args.omega_baryon,
-                  "HubbleParam": args.hubble_param, "ComovingIntegrationOn": 1, "BoxSize": box,
-                  "TimeBegin": a, "UnitLength_in_cm": args.unit_length_in_cm, "UnitMass_in_g": args.unit_mass_in_g,
-                  "UnitVelocity_in_cm_per_s": args.unit_velocity_in_cm_per_s}
-    return SnapshotData(header=header, particles=parts, parameters=parameters, config={"PERIODIC": 1})
+    return comoving_snapshot(parts, args, a, args.redshift, box, mass_table, args.omega0, args.omega_lambda,
+                             args.omega_baryon, args.hubble_param)

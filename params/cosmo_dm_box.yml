@@ -1,0 +1,33 @@
+# DRAFT (does not run yet: needs comoving integration in the core and fast periodic gravity).
+# Dark-matter-only LambdaCDM box: 64^3 particles, 50 Mpc/h, 2LPT ICs at z = 49 (Eisenstein &
+# Hu 1998 P(k) with baryon wiggles, sigma8 0.8, ns 0.96), run to z = 0.
+# Checks: python scripts/power_spectrum.py output_cosmo_dm/snapshot_000.hdf5 --compare --no-shot-noise
+#         python scripts/mass_function.py output_cosmo_dm/snapshot_NNN.hdf5   (FOF b = 0.2, Jenkins 2001)
+InitCondFile: cosmo_dm_ics.hdf5
+InitCondGenerator: "cosmo-box --n 64 --box 50000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2"
+OutputDir: output_cosmo_dm
+SnapshotFileBase: snapshot
+ICFormat: 3
+SnapFormat: 3
+ComovingIntegrationOn: 1
+TimeBegin: 0.02                    # a_start = 1 / (1 + 49)
+TimeMax: 1.0
+TimeOfFirstSnapshot: 0.02
+TimeBetSnapshot: 1.25              # a factor in comoving runs: a = 0.02 * 1.25^n
+MaxSizeTimestep: 0.01              # d ln a
+Omega0: 0.3
+OmegaLambda: 0.7
+OmegaBaryon: 0.0
+HubbleParam: 0.7
+BoxSize: 50000.0                   # kpc/h
+PERIODIC: true
+SELFGRAVITY: true
+UnitLength_in_cm: 3.085678e21      # kpc/h
+UnitMass_in_g: 1.989e43            # 1e10 Msun/h
+UnitVelocity_in_cm_per_s: 1e5      # km/s
+TypeOfOpeningCriterion: 1
+ErrTolForceAcc: 0.005
+ErrTolTheta: 0.5
+SofteningClassOfPartType1: 1
+SofteningComovingClass1: 20.0      # 1/40 of the mean spacing 781 kpc/h
+SofteningMaxPhysClass1: 10.0
