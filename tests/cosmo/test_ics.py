@@ -18,6 +18,7 @@ from gadgetpy import units as u
 from gadgetpy.analysis import linear
 from gadgetpy.analysis.power import bin_modes, measure_power
 from gadgetpy.cosmology import Cosmology
+from gadgetpy.errors import UserError
 from gadgetpy.ic import cosmo_box
 from gadgetpy.io import formats
 
@@ -241,3 +242,23 @@ def test_same_seed_same_bytes_other_seed_other_field(tmp_path):
     a = cosmo_box.gaussian_field(16, 50.0, np.ones_like, 5).real.ravel()
     b = cosmo_box.gaussian_field(16, 50.0, np.ones_like, 6).real.ravel()
     assert abs(np.corrcoef(a, b)[0, 1]) < 0.1
+
+
+def test_tabulated_power_spectrum(tmp_path):
+    fit = linear.LinearPower(0.3, 0.045, 0.7, sigma8=0.8, ns=0.96)
+    k = np.geomspace(1e-5, 1e3, 2000)
+    table = tmp_path / "pk.txt"
+    np.savetxt(table, np.column_stack([k, 3.7 * fit(k)]), header="k [h/Mpc]  P [(Mpc/h)^3]")
+    args = ic_args("--power-spectrum", str(table), "--omega-baryon", "0.045")
+    tab = cosmo_box.linear_power(args)
+    # renormalised to sigma8; log-log interpolation between nodes dlnk = 0.0092 apart: the error
+    # is ~ (dlnk)^2 / 8 * |d^2 lnP / dlnk^2| < 1e-4 for the EH98 shape
+    assert tab.sigma8 == pytest.approx(0.8, rel=1e-9)
+    kk = np.geomspace(1e-3, 10, 50)
+    np.testing.assert_allclose(tab(kk), fit(kk), rtol=1e-4)
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0.1 1\n0.05 2\n")
+    with pytest.raises(UserError):
+        cosmo_box.linear_power(ic_args("--power-spectrum", str(bad)))
+    with pytest.raises(UserError):
+        cosmo_box.make(ic_args("--n", "15"))
