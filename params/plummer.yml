@@ -1,7 +1,8 @@
 # Plummer sphere in equilibrium, gravity only (gadgetpy ic plummer: N = 20000, Henon units,
 # G = M = 1, a = 3 pi / 16, crossing time 2 sqrt 2). 30 time units ~ 10.6 crossing times.
-# Check: python scripts/plummer_check.py params/plummer.yml
+# Run: gadgetpy run params/plummer.yml; check: python scripts/plummer_check.py params/plummer.yml
 InitCondFile: plummer_ics.hdf5     # relative to the current directory, as in GADGET
+InitCondGenerator: "plummer --n 20000 --seed 42"   # makes InitCondFile when it does not exist
 OutputDir: output_plummer
 SnapshotFileBase: snapshot
 ICFormat: 3

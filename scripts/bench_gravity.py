@@ -123,7 +123,7 @@ def bench_one(dist, n, ntargets, repeats, do_ptg, thetas, errtols):
         from pytreegrav import Accel
 
         hs = np.full(n, H_SUPPORT)
-        Accel(pos[:1000], m[:1000], hs[:1000], theta=0.7, parallel=True)  # compile
+        Accel(pos, m, hs, theta=0.7, parallel=True)  # compile (and first-call set-up) on the same set
         for th in PTG_THETAS:
             dt, acc = timed(lambda: Accel(pos, m, hs, theta=th, parallel=True, method="tree"),
                             max(1, repeats - 1))

@@ -9,7 +9,7 @@ from gadgetpy.errors import UserError
 
 #: default tree parameters: leaf bucket size and target-group size of the walk
 LEAFSIZE = 8
-GROUPSIZE = 32
+GROUPSIZE = 128
 #: geometric opening angle used for the first pass of the relative criterion when the caller
 #: gives none (GADGET-4 uses ErrTolTheta for the first step)
 FIRST_PASS_THETA = 0.5
