@@ -38,7 +38,6 @@ from gadgetpy.units import Units
 #  "module.path:ClassName"). Order = call order within a step.
 MODULES = [
     ("gravity", lambda params, npart: params["SELFGRAVITY"], "gadgetpy.gravity.module:GravityModule"),
-    ("sph", lambda params, npart: npart[0] > 0 and params["HydrodynamicsOn"], "gadgetpy.sph.module:SPHModule"),
 ]
 
 
@@ -386,6 +385,8 @@ class Simulation:
                              long_ids=self.params["IDS_64BIT"])
         path = self.snapshot_path(self.snapshot_number)
         formats.write_file(data, path, fmt=3, nfiles=self.params["NumFilesPerSnapshot"])
+        if self.params["FOF"]:
+            self._write_groups(p, parameters, config)
         self.info_log.write(f"snapshot {self.snapshot_number:03d} at time {t:.17g}: {path}\n")
         self.snapshot_number += 1
         self.timings["snapshot"] += wallclock.perf_counter() - t0
@@ -397,6 +398,21 @@ class Simulation:
 
             self.woken = limit_timesteps(self, self.params["TimestepLimiterFactor"])
             self.timings["timesteps"] += wallclock.perf_counter() - t0
+
+    def _write_groups(self, p, parameters, config):
+        """On-the-fly FOF (GADGET-4's FOF option): a fof_tab file beside each snapshot."""
+        from gadgetpy.analysis.fof import group_catalogue, write_fof_tab
+
+        mask = self.params["FOF_PRIMARY_LINK_TYPES"]
+        types = tuple(t for t in range(6) if mask >> t & 1)
+        if self.boxsize is None or not np.all(self.boxsize == self.boxsize[0]):
+            raise ParameterError(f"{self.source}: FOF needs a periodic cubic box (PERIODIC, BoxSize, no LONG_*_BITS)")
+        data = snapshot_data(p, self.header(self.time.t), parameters, config, double=True, long_ids=True)
+        catalogue = group_catalogue(data, b=self.params["FOF_LINKLENGTH"], min_len=self.params["FOF_GROUP_MIN_LEN"],
+                                    types=types)
+        path = os.path.join(self.output_dir, f"fof_tab_{self.snapshot_number:03d}.hdf5")
+        write_fof_tab(catalogue, path, data.header, parameters=parameters)
+        self.info_log.write(f"fof_tab {self.snapshot_number:03d}: {len(catalogue['GroupLen'])} groups\n")
 
     def _outputs_due(self):
         """Write the snapshots due at the current time: a sync point where every particle's step

@@ -221,3 +221,25 @@ def test_init_gas_temp_sets_the_energy_of_gas_without_one(tmp_path):
             energy = f["PartType0/InternalEnergy"][...]
         expected = u.BOLTZMANN * temperature / ((5 / 3 - 1) * mu * u.PROTONMASS) / 1e10
         np.testing.assert_allclose(energy, expected, rtol=1e-14)
+
+
+def test_on_the_fly_fof_writes_a_catalogue_with_each_snapshot(tmp_path):
+    rng = np.random.default_rng(5)
+    centres = np.array([[0.2, 0.2, 0.2], [0.7, 0.4, 0.9], [0.999, 0.5, 0.001]])  # the last across the corner
+    clumps = [np.mod(c + rng.normal(0, 0.002, (50, 3)), 1.0) for c in centres]
+    background = rng.uniform(0, 1, (200, 3))
+    pos = np.vstack(clumps + [background])
+    n = len(pos)
+    ids = np.arange(1, n + 1, dtype=np.uint64)
+    write_hdf5_ics_independently(tmp_path / "ics.hdf5", {1: {"Coordinates": pos, "Velocities": np.zeros((n, 3)),
+                                                             "ParticleIDs": ids}}, mass_table=[0, 1, 0, 0, 0, 0],
+                                 box=1.0)
+    params = write_params(tmp_path / "p.yml", InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"),
+                          TimeBegin=0.0, TimeMax=1.0, TimeBetSnapshot=0.5, MaxSizeTimestep=0.5, BoxSize=1.0,
+                          PERIODIC=True, FOF=True, FOF_GROUP_MIN_LEN=20)
+    Simulation.from_file(params, progress=False).run()
+    for number in range(3):
+        with h5py.File(tmp_path / "out" / f"fof_tab_{number:03d}.hdf5", "r") as f:
+            assert list(f["Group/GroupLen"][...]) == [50, 50, 50]
+            members = np.sort(f["IDs/ID"][...])
+        np.testing.assert_array_equal(members, ids[:150])
