@@ -31,3 +31,53 @@ def make(args):
     mass_table = np.zeros(6)
     mass_table[0] = mass
     return SnapshotData(header={"BoxSize": 1.0, "MassTable": mass_table}, particles={0: datasets})
+
+
+# ---------------------------------------------------------------------------- reference and metric
+XI0_53 = 1.15167  # Sedov constant for gamma = 5/3 in 3D (Kamm & Timmes 2007; TEST_PROBLEMS.md section 2)
+
+
+def analytic_radius(t, energy=1.0, rho0=1.0, xi0=XI0_53):
+    """R(t) = xi0 (E t^2 / rho0)^(1/5)."""
+    return xi0 * (energy * t * t / rho0) ** 0.2
+
+
+def shock_radius(pos, rho, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, rmax=None):
+    """Radius of the peak of the radially binned mean density (PEERS.md's metric) and that peak."""
+    d = pos - np.asarray(center)
+    d -= box * np.round(d / box)
+    r = np.linalg.norm(d, axis=1)
+    rmax = 0.5 * box if rmax is None else rmax
+    edges = np.linspace(0.0, rmax, nbins + 1)
+    idx = np.digitize(r, edges) - 1
+    ok = (idx >= 0) & (idx < nbins)
+    sums = np.bincount(idx[ok], weights=rho[ok], minlength=nbins)
+    counts = np.bincount(idx[ok], minlength=nbins)
+    mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+    k = int(np.argmax(mean))
+    return 0.5 * (edges[k] + edges[k + 1]), float(mean[k])
+
+
+def shock_front(pos, rho, rho0=1.0, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, rmax=None):
+    """Radius where the binned mean density, going outward from its peak, falls through half
+    the jump (rho0 + peak) / 2 (linear interpolation between bins): the middle of the smoothed
+    discontinuity, which SPH spreads over about one smoothing length and whose peak therefore
+    trails the true front by a fraction of h."""
+    d = pos - np.asarray(center)
+    d -= box * np.round(d / box)
+    r = np.linalg.norm(d, axis=1)
+    rmax = 0.5 * box if rmax is None else rmax
+    edges = np.linspace(0.0, rmax, nbins + 1)
+    idx = np.digitize(r, edges) - 1
+    ok = (idx >= 0) & (idx < nbins)
+    sums = np.bincount(idx[ok], weights=rho[ok], minlength=nbins)
+    counts = np.bincount(idx[ok], minlength=nbins)
+    mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    k = int(np.argmax(mean))
+    half = 0.5 * (rho0 + mean[k])
+    for j in range(k, nbins - 1):
+        if mean[j + 1] < half:
+            t = (mean[j] - half) / (mean[j] - mean[j + 1])
+            return float(mid[j] + t * (mid[j + 1] - mid[j]))
+    return float(mid[-1])

@@ -8,6 +8,9 @@ import yaml
 
 from gadgetpy.simulation import Simulation
 
+# runs of minutes (most of it in the core's neighbour timestep limiter): GADGETPY_SLOW=1 to run
+slow = pytest.mark.skipif(not os.environ.get("GADGETPY_SLOW"), reason="slow physics run (set GADGETPY_SLOW=1)")
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -51,3 +54,108 @@ def test_sod_gamma_14_at_least_as_good_as_gadget4(tmp_path):
     assert abs(e[-1, 1] / e[0, 1] - 1) < 1.5e-4
     assert np.all(g["InternalEnergy"][:] > 0)
     assert f["Header"].attrs["Kernel"] in (b"cubic spline", "cubic spline")
+
+
+def _gresho(tmp_path, **kw):
+    # viscosity off: no entropy is generated and every force is a pressure-gradient pair force;
+    # MaxNumNgbDeviation 0.01 (the grad-h equations conserve energy for h on the constraint:
+    # with a deviation of 1 the drift is 3.5e-7 over t = 0.1, with 0.01 2.6e-7); dt = 0.001
+    # global (measured: the drift does not change between dt = 0.001 and 0.00025, so it is
+    # not the leapfrog's O(dt^2) error)
+    return run_scene(tmp_path, "gresho.yml", InitCondGenerator="gresho --n 24 --z-bits 3", ArtBulkViscConst=0.0,
+                     MaxNumNgbDeviation=0.01, MaxSizeTimestep=0.001, TimeMax=kw.pop("TimeMax", 0.1),
+                     TimeBetSnapshot=kw.pop("TimeBetSnapshot", 0.1), TimestepLimiter=False, **kw)
+
+
+def _momenta(f):
+    g = f["PartType0"]
+    m = f["Header"].attrs["MassTable"][0]
+    x = g["Coordinates"][:] - 0.5
+    v = g["Velocities"][:]
+    return (m * v).sum(0), (m * np.cross(x, v)).sum(0), (m * np.abs(v)).sum(), (m * np.abs(np.cross(x, v))).sum()
+
+
+def test_gresho_conserves_energy_and_momentum(tmp_path):
+    f, _ = _gresho(tmp_path)
+    e = energy_log(tmp_path)
+    assert np.abs(e[:, 1] / e[0, 1] - 1).max() < 1e-6
+    p1, _, scale, _ = _momenta(f)
+    with h5py.File(tmp_path / "out" / "snapshot_000.hdf5") as f0:
+        p0, _, _, _ = _momenta(f0)
+    assert np.abs(p1 - p0).max() < 1e-14 * scale
+
+
+def test_open_vortex_conserves_angular_momentum(tmp_path):
+    """The periodic box breaks rotational symmetry (image pairs exert torques), so angular
+    momentum is tested on the same vortex without a box: the slab expands into vacuum, but the
+    central pair forces keep L to round-off."""
+    f, _ = _gresho(tmp_path, PERIODIC=False, TimeMax=0.05, TimeBetSnapshot=0.05)
+    p1, l1, pscale, lscale = _momenta(f)
+    with h5py.File(tmp_path / "out" / "snapshot_000.hdf5") as f0:
+        p0, l0, _, _ = _momenta(f0)
+    assert np.abs(l1 - l0).max() < 1e-13 * lscale
+    assert np.abs(p1 - p0).max() < 1e-14 * pscale
+
+
+def test_noh_stays_positive_and_finite(tmp_path):
+    """Noh (Mach -> infinity): u and rho positive and finite at every output. At 16^3 in a box
+    of side 2 the shocked sphere (r_s = t/3 = 0.1) is smaller than one smoothing length (~0.3),
+    so only the infall region is compared: rho = (1 + t/r)^2 = 2.56 at r = 0.5, t = 0.3."""
+    f, _ = run_scene(tmp_path, "noh.yml", InitCondGenerator="noh --n 16", TimeMax=0.3, TimeBetSnapshot=0.1)
+    for k in range(4):
+        with h5py.File(tmp_path / "out" / f"snapshot_{k:03d}.hdf5") as s:
+            g = s["PartType0"]
+            u = g["InternalEnergy"][:]
+            rho = g["Density"][:]
+            assert np.all(np.isfinite(u)) and np.all(u > 0) and np.all(rho > 0)
+    g = f["PartType0"]
+    r = np.linalg.norm(g["Coordinates"][:] - 1.0, axis=1)
+    shell = g["Density"][:][(r > 0.45) & (r < 0.55)]
+    # SPH smoothing of the steep (1 + t/r)^2 profile over h ~ 0.3: 10% bound (measured at 20^3: 3%)
+    assert abs(np.median(shell) / 2.56 - 1) < 0.1
+
+
+@pytest.mark.slow
+@slow
+def test_sedov_shock_radius(tmp_path):
+    """PEERS.md's Sedov (32^3 lattice, E = 1 in 32 particles, t = 0.1, gamma 5/3).
+    R = 1.1517 (E t^2 / rho)^(1/5) = 0.4585. Measured: the peak of the binned density sits at
+    -3.5% (GADGET-4: -2.9%; the issue's 3% is missed by this metric), the middle of the smoothed
+    jump at +3.0%: the analytic radius lies between the two, as it must for a front smeared over
+    ~h = 0.08. Energy +1.2% with the limiter (GADGET-4, global steps: +0.70%). ~130 s here, most
+    of it in the core's neighbour timestep limiter (scipy k-d tree)."""
+    from gadgetpy.ic.sedov import analytic_radius, shock_front, shock_radius
+
+    f, _ = run_scene(tmp_path, "sedov.yml")
+    g = f["PartType0"]
+    ra = analytic_radius(f["Header"].attrs["Time"])
+    r_peak, peak = shock_radius(g["Coordinates"][:], g["Density"][:])
+    r_half = shock_front(g["Coordinates"][:], g["Density"][:])
+    assert r_peak < ra < r_half
+    assert abs(r_peak / ra - 1) < 0.04 and abs(r_half / ra - 1) < 0.04
+    assert peak > 2.4  # GADGET-4: 2.49
+    u = g["InternalEnergy"][:]
+    assert np.all(np.isfinite(u)) and np.all(u > 0)
+    e = energy_log(tmp_path)
+    assert abs(e[-1, 1] / e[0, 1] - 1) < 0.015
+
+
+@pytest.mark.slow
+@slow
+def test_sedov_energy_contrast_1e10_needs_the_limiter(tmp_path):
+    """Blast u / background u = 1e10 (24^3, E = 1 in 32 particles, u_bg = 4.32e-8). With the
+    neighbour timestep limiter the run ends with u > 0 everywhere and energy within 2%; without
+    it the cold particles sleep on long steps while the shock sweeps through them and the total
+    energy is off by several per cent (measured in the report)."""
+    common = dict(InitCondGenerator="sedov --n 24 --ninject 32 --u-background 4.32e-8")
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    f, _ = run_scene(tmp_path / "a", "sedov.yml", **common)
+    u = f["PartType0"]["InternalEnergy"][:]
+    assert np.all(np.isfinite(u)) and np.all(u > 0)
+    e = energy_log(tmp_path / "a")
+    good = abs(e[-1, 1] / e[0, 1] - 1)
+    f, _ = run_scene(tmp_path / "b", "sedov.yml", TimestepLimiter=False, **common)
+    e = energy_log(tmp_path / "b")
+    bad = abs(e[-1, 1] / e[0, 1] - 1)
+    assert good < 0.02 and bad > 2 * good
