@@ -145,3 +145,17 @@ def test_coincident_at_zero_softening():
     acc = gravity.accelerations(pos, 1.0, 0.01)
     assert np.all(np.isfinite(acc))
     assert np.allclose(acc[0], acc[1])
+
+
+def test_same_bits_on_one_and_two_threads(plummer5k):
+    import numba
+
+    pos, _, m = plummer5k
+    a2, p2 = gravity.accelerations(pos, m, 0.01, potential=True)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        a1, p1 = gravity.accelerations(pos, m, 0.01, potential=True)
+    finally:
+        numba.set_num_threads(old)
+    assert np.array_equal(a1, a2) and np.array_equal(p1, p2)
