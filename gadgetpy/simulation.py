@@ -38,6 +38,7 @@ from gadgetpy.units import Units
 #  "module.path:ClassName"). Order = call order within a step.
 MODULES = [
     ("gravity", lambda params, npart: params["SELFGRAVITY"], "gadgetpy.gravity.module:GravityModule"),
+    ("sph", lambda params, npart: npart[0] > 0 and params["HydrodynamicsOn"], "gadgetpy.sph.module:SPHModule"),
 ]
 
 
