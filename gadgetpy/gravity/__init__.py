@@ -93,6 +93,8 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     mode 0 geometric (theta), 1 relative (alpha, thetamax, needs aold = previous |a|; with
     aold None the walk is geometric). active: bool mask of the targets (None: all). Returns
     acc (N,3), pot (N,), nint (N,) (zero for inactive particles)."""
+    import numba
+
     from gadgetpy.gravity.tree import Tree
     from gadgetpy.gravity.walk import make_groups, tree_walk
 
@@ -108,11 +110,16 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     nodes = np.ascontiguousarray(np.column_stack((tree.center, tree.length, tree.com, tree.mtot,
                                                   tree.hmax, tree.next.astype(np.float64))))
     groups = make_groups(tree.count, tree.next, groupsize)
-    nchunks = min(len(groups), 256)
-    acc_s, pot_s, nint_s, nbad = tree_walk(
-        tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
-        float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
-        tree.start, tree.count, nchunks, int(tree.count[groups].max()))
+    nchunks = min(len(groups), 1024)
+    old_chunk = numba.get_parallel_chunksize()
+    numba.set_parallel_chunksize(1)  # chunks are handed out one at a time (load balance)
+    try:
+        acc_s, pot_s, nint_s, nbad = tree_walk(
+            tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
+            float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
+            tree.start, tree.count, nchunks, int(tree.count[groups].max()))
+    finally:
+        numba.set_parallel_chunksize(old_chunk)
     _check_bad(nbad)
     acc = np.empty_like(acc_s)
     acc[o] = acc_s

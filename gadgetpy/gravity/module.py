@@ -134,4 +134,24 @@ class GravityModule(Module):
             sim.particles.allocate("pot")[:] = self._potential(sim)
 
     def timestep_limit(self, sim, active):
-        return None
+        """GADGET's gravitational criterion dt = sqrt(2 ErrTolIntAccuracy eps / |a|) in physical
+        units (GADGET-2 timestep.c; Springel 2005 eq. 34): eps the Plummer-equivalent softening
+        of the particle's type (times a in comoving runs), |a| the total acceleration (gravity and
+        hydrodynamics; the comoving one over a^2)."""
+        p = sim.particles
+        a = self._a(sim)
+        eps_t = softening_per_type(sim.params, a, self.comoving, p.npart)
+        eps = eps_t[p.ptype[active].astype(np.int64)] * (a if self.comoving else 1.0)
+        acc = np.sqrt(np.einsum("ij,ij->i", p.acc[active], p.acc[active]))
+        if self.comoving:
+            acc = acc / a**2
+        with np.errstate(divide="ignore"):
+            return np.sqrt(2.0 * sim.params["ErrTolIntAccuracy"] * eps / acc)
+
+    def restart_state(self):
+        """The previous step's |a| that the relative opening criterion needs."""
+        return {} if self._aold is None else {"aold": self._aold}
+
+    def restore_state(self, state):
+        if "aold" in state:
+            self._aold = np.array(state["aold"], dtype=np.float64)

@@ -306,7 +306,8 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
 
     nodes (nn, 10): centre xyz, side length, centre of mass xyz, mass, hmax, next;
     nodequad (nn, 6) traceless quadrupole xx, yy, zz, xy, xz, yz. Groups are processed in
-    nchunks strided chunks (chunk c takes groups c, c + nchunks, ...) for load balance.
+    nchunks chunks of consecutive groups (neighbours in space: the walks of one chunk reuse the
+    cached top of the tree); run with numba.set_parallel_chunksize(1) for dynamic balance.
     Returns acc (n,3), pot (n,), nint (n,), nbad (number of coincident pairs at zero softening).
     """
     n = pos.shape[0]
@@ -332,7 +333,8 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
         tidx = np.empty(maxgroup, dtype=np.int64)
         gc = np.empty(3)
         gw = np.empty(3)
-        for g in range(c, ngroups, nchunks):
+        per = (ngroups + nchunks - 1) // nchunks
+        for g in range(c * per, min((c + 1) * per, ngroups)):
             nd = groups[g]
             s = start[nd]
             e = s + count[nd]
