@@ -110,16 +110,16 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     nodes = np.ascontiguousarray(np.column_stack((tree.center, tree.length, tree.com, tree.mtot,
                                                   tree.hmax, tree.next.astype(np.float64))))
     groups = make_groups(tree.count, tree.next, groupsize)
+    # chunks of consecutive groups (spatial neighbours: cache reuse between walks), dealt out
+    # round-robin so that the static split of the prange over T threads gives every thread
+    # chunks from all over the particle set (load balance). Results do not depend on it.
     nchunks = min(len(groups), 1024)
-    old_chunk = numba.get_parallel_chunksize()
-    numba.set_parallel_chunksize(1)  # chunks are handed out one at a time (load balance)
-    try:
-        acc_s, pot_s, nint_s, nbad = tree_walk(
-            tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
-            float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
-            tree.start, tree.count, nchunks, int(tree.count[groups].max()))
-    finally:
-        numba.set_parallel_chunksize(old_chunk)
+    nthreads = max(1, numba.get_num_threads())
+    chunk_order = np.concatenate([np.arange(t, nchunks, nthreads) for t in range(nthreads)])
+    acc_s, pot_s, nint_s, nbad = tree_walk(
+        tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
+        float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
+        tree.start, tree.count, chunk_order, int(tree.count[groups].max()))
     _check_bad(nbad)
     acc = np.empty_like(acc_s)
     acc[o] = acc_s

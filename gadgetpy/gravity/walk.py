@@ -301,19 +301,20 @@ def _grow2(a, cap):
 @njit(parallel=True, cache=True, error_model="numpy")
 def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax, G,
               periodic, L, ewtable, ewen, psi0,
-              groups, nodes, nodequad, start, count, nchunks, maxgroup):
+              groups, nodes, nodequad, start, count, chunk_order, maxgroup):
     """Accelerations, potentials and interaction counts of the active particles (sorted order).
 
     nodes (nn, 10): centre xyz, side length, centre of mass xyz, mass, hmax, next;
     nodequad (nn, 6) traceless quadrupole xx, yy, zz, xy, xz, yz. Groups are processed in
     nchunks chunks of consecutive groups (neighbours in space: the walks of one chunk reuse the
-    cached top of the tree); run with numba.set_parallel_chunksize(1) for dynamic balance.
+    cached top of the tree), taken in the order chunk_order (a permutation of the chunks).
     Returns acc (n,3), pot (n,), nint (n,), nbad (number of coincident pairs at zero softening).
     """
     n = pos.shape[0]
     acc = np.zeros((n, 3))
     pot = np.zeros(n)
     nint = np.zeros(n, dtype=np.int64)
+    nchunks = chunk_order.shape[0]
     bad = np.zeros(nchunks, dtype=np.int64)
     half = 0.5 * L
     halfinv = 2.0 / L
@@ -322,7 +323,8 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
     thetamax2 = thetamax * thetamax
     alpha_over_G = alpha / G
     ngroups = groups.shape[0]
-    for c in prange(nchunks):
+    for ic in prange(nchunks):
+        c = chunk_order[ic]
         nlist = np.empty(1024, dtype=np.int64)
         rlist = np.empty(256, dtype=np.int64)
         rnear = np.empty(256, dtype=np.bool_)
@@ -426,7 +428,7 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                     # remove the self-interaction m w(0) = -2.8 m / epsilon... in units of h:
                     # w(0) = -2.8 / h (the target's own h = max(h_t, h_t))
                     tb[7, t] += mass[tidx[t]] * 2.8 / tb[3, t]
-            bad[c] += nzero
+            bad[c] += nzero  # c is unique to this iteration
             _point_sources(nt, tb, srcp, nfar, periodic, L, half, ewtable, halfinv, ewen)
             _quad_sources(nt, tb, srcn, nnod, periodic, L, half, ewtable, halfinv, ewen)
             for t in range(nt):
