@@ -2,8 +2,8 @@
 
 In SPH a particle on a long step must not sleep while a neighbour on a short step sends a shock
 through it. After the active particles chose their new steps, every gas particle's step is capped
-at ``factor`` times the shortest step among its neighbours (pairs closer than the larger of the
-two smoothing lengths):
+at ``factor`` times the shortest step among its *active* neighbours (pairs closer than the larger
+of the two smoothing lengths):
 
 - an active particle simply takes the capped step;
 - an inactive particle is woken: its current step is cut to end at the next time the capped step
@@ -11,13 +11,102 @@ two smoothing lengths):
   drift that part of the velocity has made since the step began), so that the particle is on
   the leapfrog of the shortened step (Durier & Dalla Vecchia 2012, sect. 3).
 
-Neighbours come from a k-d tree (scipy.spatial.cKDTree, periodic boxes included).
+Neighbours come from the SPH cell grid (gadgetpy.sph.neighbours.Grid, periodic and stretched
+boxes included): one numba pass over the cells, each particle gathering min ti_step over the
+active particles of the cells within reach, r < max(h_i, h_j). Every particle writes only its
+own minimum and a minimum does not depend on the order of the candidates, so the result is the
+same bits on any thread count. A candidate cell is skipped when it holds no active particle or
+when the gap between the two cells exceeds max(search radius of the target cell, hmax of the
+active particles of the candidate cell); a target cell searches as far as the largest active h that
+reaches it (neighbours.reach_radius), which keeps the search local in clustered sets.
 """
 import numpy as np
-from scipy.spatial import cKDTree
+from numba import njit, prange
 
 from gadgetpy.integrator import Integrator
 from gadgetpy.io.ics import wrap_positions
+from gadgetpy.sph.neighbours import Grid, alloc_buffers, gather_cells, reach_radius
+
+NO_STEP = np.iinfo(np.int64).max
+
+
+@njit(cache=True)
+def _cell_stats(h, active, start):
+    """Per cell: max h of all particles, max h of the active ones (0: none active)."""
+    ncell = start.size - 1
+    hall = np.zeros(ncell)
+    hact = np.zeros(ncell)
+    for c in range(ncell):
+        for s in range(start[c], start[c + 1]):
+            hall[c] = max(hall[c], h[s])
+            if active[s]:
+                hact[c] = max(hact[c], h[s])
+    return hall, hact
+
+
+@njit(cache=True, parallel=True)
+def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, ay, az, ah, astep, hall, hact, reach):
+    """For each particle (sorted order): the smallest step of an active particle j with
+    r_ij < max(h_i, h_j) (NO_STEP when there is none). The active particles come as compact
+    copies in cell order (``astart`` per cell, positions, h, step): the gather sees active
+    candidates only, and skips cells without any."""
+    n = x.size
+    ncell = start.size - 1
+    out = np.full(n, NO_STEP, dtype=np.int64)
+    for c in prange(ncell):
+        if start[c + 1] == start[c]:
+            continue
+        bx, by, bz, bidx, _a, _b = alloc_buffers(256)
+        radius = max(hall[c], reach[c])
+        m = gather_cells(c, radius, hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz, bidx)
+        if m < 0:
+            bx, by, bz, bidx, _a, _b = alloc_buffers(-m)
+            m = gather_cells(c, radius, hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz, bidx)
+        for i in range(start[c], start[c + 1]):
+            xi = x[i]
+            yi = y[i]
+            zi = z[i]
+            hi = h[i]
+            best = NO_STEP
+            for k in range(m):
+                dx = bx[k] - xi
+                dy = by[k] - yi
+                dz = bz[k] - zi
+                s = bidx[k]
+                hm = max(hi, ah[s])
+                st = astep[s]
+                if dx * dx + dy * dy + dz * dz < hm * hm and st < best:
+                    best = st
+            out[i] = best
+    return out
+
+
+def shortest_neighbour_step(pos, hsml, step, active_mask, box):
+    """min ti_step of the active neighbours (r < max(h_i, h_j)) of every particle, original order;
+    ``box`` None (open) or the (3,) periodic box."""
+    n = len(pos)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    cs = 1.1 * float(np.median(hsml))
+    grid = Grid(pos, box, cs)
+    order = grid.order
+    s_h = np.ascontiguousarray(hsml[order], dtype=np.float64)
+    s_step = np.ascontiguousarray(step[order], dtype=np.int64)
+    s_act = np.ascontiguousarray(active_mask[order])
+    hall, hact = _cell_stats(s_h, s_act, grid.cell_start)
+    if not s_act.any():
+        return np.full(n, NO_STEP, dtype=np.int64)
+    # the largest active h whose cell box reaches each cell: the search radius of that cell
+    reach = reach_radius(hact, grid.cell_start, grid.nc, grid.cs, grid.periodic)
+    sel = np.flatnonzero(s_act)  # ascending: still grouped by cell
+    astart = np.zeros(grid.ncell + 1, dtype=np.int64)
+    np.cumsum(np.bincount(grid.cell[sel], minlength=grid.ncell), out=astart[1:])
+    res = shortest_active_step(grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y, grid.z,
+                               s_h, astart, grid.x[sel], grid.y[sel], grid.z[sel], s_h[sel], s_step[sel], hall, hact,
+                               reach)
+    out = np.empty(n, dtype=np.int64)
+    out[order] = res
+    return out
 
 
 def limit_timesteps(sim, factor):
@@ -32,25 +121,15 @@ def limit_timesteps(sim, factor):
     active_gas = active[(active >= gas.start) & (active < gas.stop)] - gas.start
     if len(active_gas) == 0:
         return 0
-    pos = p.pos[gas]
-    box = sim.boxsize
-    tree_all = cKDTree(pos, boxsize=box)
-    tree_active = cKDTree(pos[active_gas], boxsize=box)
-    step_active = p.ti_step[gas][active_gas]
-    # pairs (active i, any j) closer than the largest smoothing length, all in compiled code;
-    # then kept where they are closer than max(h_i, h_j)
-    pairs = tree_active.sparse_distance_matrix(tree_all, float(hsml.max()), output_type="ndarray")
-    i, j, d = pairs["i"], pairs["j"], pairs["v"]
-    near = d < np.maximum(hsml[active_gas][i], hsml[j])
-    shortest = np.full(ngas, np.iinfo(np.int64).max, dtype=np.int64)
-    np.minimum.at(shortest, j[near], step_active[i[near]])
-    cap = np.where(shortest < np.iinfo(np.int64).max, shortest * factor, np.iinfo(np.int64).max)
+    is_active = np.zeros(ngas, dtype=bool)
+    is_active[active_gas] = True
     step = p.ti_step[gas]
+    box = None if sim.boxsize is None else np.broadcast_to(np.asarray(sim.boxsize, dtype=np.float64), (3,))
+    shortest = shortest_neighbour_step(p.pos[gas], np.asarray(hsml, dtype=np.float64), step, is_active, box)
+    cap = np.where(shortest < NO_STEP, shortest * factor, NO_STEP)
     too_long = step > cap
     if not too_long.any():
         return 0
-    is_active = np.zeros(ngas, dtype=bool)
-    is_active[active_gas] = True
     # active: cap the step they are about to begin
     capped_active = np.flatnonzero(too_long & is_active)
     if len(capped_active):

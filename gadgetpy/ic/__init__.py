@@ -15,6 +15,10 @@ SCENES = {
     "sedov": ("gadgetpy.ic.sedov", "3D Sedov-Taylor blast: energy in the central particles of a lattice"),
     "noh": ("gadgetpy.ic.noh", "3D Noh implosion: cold gas streaming radially inwards at |v| = 1"),
     "gresho": ("gadgetpy.ic.gresho", "Gresho-Chan vortex as a thin 3D slab (steady rotation against pressure)"),
+    "square": ("gadgetpy.ic.square", "hydrostatic square (Saitoh & Makino 2013): dense square in pressure "
+               "equilibrium, thin 3D slab"),
+    "glass": ("gadgetpy.ic.glass", "glass: a random set relaxed by repulsive SPH-kernel forces to uniform density "
+              "without a lattice's preferred directions"),
     "cosmo-box": ("gadgetpy.ic.cosmo_box", "cosmological box: Gaussian random field (Eisenstein & Hu 1998 P(k)), "
                   "Zel'dovich or 2LPT displacements (dark matter, optionally gas)"),
     "zeldovich": ("gadgetpy.ic.zeldovich", "Zel'dovich pancake: one plane sine wave in an Einstein-de Sitter box "

@@ -30,14 +30,18 @@ def pressure(r, p0=0.0):
     return p0 + np.where(r < 0.2, inner, np.where(r < 0.4, ring, 3 + 4 * np.log(2.0)))
 
 
-def make(args):
-    n = args.n
-    lz = 1.0 / 2**args.z_bits
+def slab_lattice(n, z_bits):
+    """Cubic lattice of n x n x n/2^z_bits points filling the slab [0,1]^2 x [0, 2^-z_bits]."""
+    lz = 1.0 / 2**z_bits
     nz = max(int(round(n * lz)), 1)
     ax = (np.arange(n) + 0.5) / n
     az = (np.arange(nz) + 0.5) * lz / nz
     x, y, z = np.meshgrid(ax, ax, az, indexing="ij")
-    pos = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()]), lz
+
+
+def make(args):
+    pos, lz = slab_lattice(args.n, args.z_bits)
     dx = pos[:, 0] - 0.5
     dy = pos[:, 1] - 0.5
     r = np.hypot(dx, dy)

@@ -10,6 +10,8 @@ For each active particle i (GADGET conventions: h is the support radius, W(r, h)
     div v_i = -(1 / rho_i) sum_j m_j (v_ij . x_ij) W'(r_ij, h_i) / r_ij
     |curl v_i| = (1 / rho_i) |sum_j m_j (v_ij x x_ij) W'(r_ij, h_i) / r_ij|
     pressure-entropy SPH (Hopkins 2013): y_i = sum_j m_j A_j^(1/gamma) W(r_ij, h_i) and dy_i/dh_i
+              (Wendland kernels: minus eps(N) m_i A_i^(1/gamma) W(0, h_i)), and the number density's
+              d n_i / d h_i, n_i = sum_j W(r_ij, h_i)
 
 h is found per particle on one candidate list gathered once (all particles within a radius
 R_i >= h_i): Newton-Raphson on N_i(h), falling back to bisection whenever a Newton step leaves the
@@ -32,7 +34,8 @@ FOUR_PI_3 = 4.0 * math.pi / 3.0
 @njit(cache=True, parallel=True)
 def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, weight, active,
                  hguess, rc, kid, ndes, dev, hmin, bias, want_y,
-                 h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, status, rneed, nthreads):
+                 h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed,
+                 nthreads):
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
     w0 = w_dw(kid, 0.0)[0]
@@ -114,6 +117,7 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz
                 rho = 0.0
                 drho = 0.0
                 nsum = 0.0
+                dnsum = 0.0
                 dvx = 0.0
                 cx = 0.0
                 cy = 0.0
@@ -135,6 +139,7 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz
                     dwh = -(3.0 * w + q * dw)  # h^4 dW/dh
                     drho += mj * dwh
                     nsum += w
+                    dnsum += dwh
                     if want_y:
                         ysum += mj * weight[j] * w
                         dysum += mj * weight[j] * dwh
@@ -161,8 +166,13 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz
                 divv_out[i] = -dvx * hinv4 / rho
                 curl_out[i] = math.sqrt(cx * cx + cy * cy + cz * cz) * hinv4 / rho
                 nngb_out[i] = FOUR_PI_3 * nsum
+                if want_y:
+                    # the same self-contribution correction as the density's
+                    ysum -= bias * mass[i] * weight[i] * w0
+                    dysum += 3.0 * bias * mass[i] * weight[i] * w0
                 y_out[i] = ysum * hinv3
                 dydh_out[i] = dysum * hinv4
+                dndh_out[i] = dnsum * hinv4
                 status[i] = st
                 rneed[i] = need
 
@@ -183,7 +193,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
                       hmax_allowed, want_y=False, first_radius=1.1):
     """Smoothing lengths and densities of the ``active`` (bool mask, original order) particles on
     ``grid``; results are written into the arrays of ``out`` (dict, original order: h, rho, f, divv,
-    curl, nngb, y, dydh) at the active entries. Returns the number of gather rounds. A particle
+    curl, nngb, y, dydh, dndh; any subset) at the active entries. Returns the number of gather rounds. A particle
     that cannot find its neighbours raises UserError naming its ID and h."""
     from gadgetpy.errors import UserError
 
@@ -197,7 +207,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
     s_weight = np.ascontiguousarray(weight[order]) if weight is not None else np.ones(n)
     s_h = np.ascontiguousarray(np.maximum(hguess[order], hmin))
     s_rc = np.maximum(first_radius * s_h, hmin * (1.0 + 1e-12))
-    res = {k: np.zeros(n) for k in ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh")}
+    res = {k: np.zeros(n) for k in ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh", "dndh")}
     status = np.zeros(n, dtype=np.int64)
     rneed = np.zeros(n)
     done = np.zeros(n, dtype=np.bool_)
@@ -211,7 +221,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
         density_loop(tcells, crad, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
                      grid.z, s_vx, s_vy, s_vz, s_mass, s_weight, todo, s_h, s_rc, kid, float(ndes), float(dev),
                      float(hmin), float(bias), want_y, res["h"], res["rho"], res["f"], res["divv"], res["curl"],
-                     res["nngb"], res["y"], res["dydh"], status, rneed, get_num_threads())
+                     res["nngb"], res["y"], res["dydh"], res["dndh"], status, rneed, get_num_threads())
         bad = todo & (status == NO_CONVERGENCE)
         if bad.any():
             s = int(np.flatnonzero(bad)[0])

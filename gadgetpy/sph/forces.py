@@ -8,6 +8,16 @@ over all j with r_ij < max(h_i, h_j), x_ij = x_i - x_j, v_ij = v_i - v_j:
     dA_i/dt = (gamma - 1) / rho_i^(gamma-1) * [ 1/2 sum_j m_j Pi_ij v_ij . (grad_i W(h_i) + grad_i W(h_j)) / 2
                                                  + du_i/dt|cond ]
 
+Pressure-entropy SPH (Hopkins 2013, eq. 12 with x_i = m_i A_i^(1/gamma), y_i = sum_j x_j W(h_i) =
+P_i^(1/gamma), number density n_i = sum_j W(h_i) fixing h):
+
+    dv_i/dt = - sum_j (x_i x_j / m_i) [ (1 - c_i / x_j) y_i^(gamma-2) grad_i W(h_i)
+                                       + (1 - c_j / x_i) y_j^(gamma-2) grad_i W(h_j) ] + viscosity,
+    c_i = h_i / (3 n_i) (dy_i / dh_i) [1 + h_i / (3 n_i) dn_i / dh_i]^-1
+
+(with x = m, y = rho this is the density-entropy equation above); the entropy equation is the
+same with rho_i replaced by the pressure-weighted density y_i / A_i^(1/gamma).
+
 Viscosity (Monaghan 1997 signal-velocity form, GADGET-2 eq. 14), for approaching pairs only:
     w_ij = v_ij . x_ij / r_ij < 0,  v_sig = c_i + c_j - 3 w_ij,  rho_ij = (rho_i + rho_j) / 2
     Pi_ij = -(alpha_i F_i + alpha_j F_j) / 4 * v_sig w_ij / rho_ij
@@ -35,7 +45,7 @@ from gadgetpy.sph.neighbours import alloc_buffers, gather_cells
 
 @njit(cache=True, parallel=True)
 def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h, rho, pterm,
-               csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode,
+               csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe,
                ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
@@ -75,6 +85,9 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
                 rhoi = rho[i]
                 ui = u[i]
                 pri = pres[i]
+                mi = mass[i]
+                xi_w = xw[i]
+                ci_pe = cpe[i]
                 sx = 0.0
                 sy = 0.0
                 sz = 0.0
@@ -105,7 +118,12 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
                     mj = mass[j]
                     dwbar = 0.5 * (dwi + dwj)
                     hfc_visc = mj * visc * dwbar * rinv
-                    hfc = hfc_visc + mj * (pi_ * dwi + pterm[j] * dwj) * rinv
+                    if pe:
+                        xj = xw[j]
+                        hfc = hfc_visc + xi_w / mi * ((xj - ci_pe) * pi_ * dwi + xj * (1.0 - cpe[j] / xi_w) *
+                                                      pterm[j] * dwj) * rinv
+                    else:
+                        hfc = hfc_visc + mj * (pi_ * dwi + pterm[j] * dwj) * rinv
                     sx -= hfc * dx
                     sy -= hfc * dy
                     sz -= hfc * dz
@@ -126,9 +144,11 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
 
 
 def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha,
-                   cond_mode):
+                   cond_mode, xw=None, cpe=None):
     """Accelerations, viscous and conductive du/dt and the maximum signal velocity of the active
-    (bool mask, original order) particles. Returns (acc (N,3), dudt_visc, dudt_cond, vsigmax, nngb)
+    (bool mask, original order) particles. Density-entropy SPH: pterm = f P / rho^2. Pressure-
+    entropy SPH (xw and cpe given): pterm = y^(gamma-2), xw = m A^(1/gamma), cpe = the grad-h
+    coefficient c_i of the module docstring. Returns (acc (N,3), dudt_visc, dudt_cond, vsigmax, nngb)
     in original order (zeros for inactive particles)."""
     order = grid.order
     n = order.size
@@ -138,15 +158,18 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
     s_cellr = crad_all[grid.cell]
     tcells, crad = target_cells(s_active, grid.cell, s_cellr)
     s = {}
+    pe = xw is not None
+    if not pe:
+        xw = cpe = np.zeros(n)
     for name, arr in (("mass", mass), ("h", h), ("rho", rho), ("pterm", pterm), ("csnd", csnd), ("avisc", avisc),
-                      ("u", u), ("pres", pres)):
+                      ("u", u), ("pres", pres), ("xw", xw), ("cpe", cpe)):
         s[name] = np.ascontiguousarray(arr[order])
     out = [np.zeros(n) for _ in range(6)]
     nngb = np.zeros(n, dtype=np.int64)
     force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
                grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
                np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], s["rho"], s["pterm"], s["csnd"], s["avisc"],
-               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), out[0], out[1], out[2], out[3],
+               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"], out[0], out[1], out[2], out[3],
                out[4], out[5], nngb, get_num_threads())
     acc = np.zeros((n, 3))
     res = [np.zeros(n) for _ in range(3)]

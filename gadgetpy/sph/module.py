@@ -20,6 +20,11 @@ from gadgetpy.sph.forces import compute_forces
 from gadgetpy.sph.neighbours import Grid, reach_radius
 
 DENSITY_KEYS = ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh")
+# per-particle state kept between steps (and in restart files): grad-h factor, div v, |curl v|,
+# signal velocity, sound speed, neighbour number; pressure-entropy SPH: y, dy/dh, dn/dh
+STATE_KEYS = ("f", "divv", "curl", "vsig", "csnd", "nngb", "y", "dydh", "dndh")
+PE_INIT_ITERATIONS = 5
+FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 
 def choose_kernel(params):
@@ -55,9 +60,9 @@ class SPHModule(Module):
         self.balsara = not bool(p["NO_SHEAR_VISCOSITY_LIMITER"])
         self.isothermal = bool(p["ISOTHERM_EQS"])
         self.pressure_entropy = bool(p["PRESSURE_ENTROPY_SPH"])
-        if self.pressure_entropy:
-            raise ParameterError(f"{p.source}: PRESSURE_ENTROPY_SPH: pressure-entropy SPH is not in this version of "
-                                 "gadgetpy yet (density-entropy SPH is)")
+        if self.pressure_entropy and self.isothermal:
+            raise ParameterError(f"{p.source}: PRESSURE_ENTROPY_SPH and ISOTHERM_EQS: pressure-entropy SPH needs an "
+                                 "adiabatic gas (switch one of them off)")
         self.cond_alpha = float(p["ArtCondConst"])
         mode = p["ArtCondSignalVelocity"]
         if mode == "auto":
@@ -73,7 +78,8 @@ class SPHModule(Module):
         self.u_min = u_min
         if self.ndes <= self.dev:
             raise ParameterError(f"{p.source}: MaxNumNgbDeviation = {self.dev} must be below DesNumNgb = {self.ndes}")
-        scheme = "density-entropy SPH (Springel & Hernquist 2002)"
+        scheme = ("pressure-entropy SPH (Hopkins 2013)" if self.pressure_entropy
+                  else "density-entropy SPH (Springel & Hernquist 2002)")
         visc = ("time-dependent viscosity (Morris & Monaghan 1997)" if self.timedep
                 else f"viscosity alpha {self.alpha_visc:g}") + (", Balsara switch" if self.balsara else "")
         cond = f"; conduction alpha_u {self.cond_alpha:g} ({mode})" if self.cond_alpha > 0 else ""
@@ -94,7 +100,7 @@ class SPHModule(Module):
         ng = int(p.npart[0])
         self.ng = ng
         self.gas = p.slice(0)
-        for k in ("f", "divv", "curl", "vsig", "csnd"):
+        for k in STATE_KEYS:
             setattr(self, k, np.zeros(ng))
         self.lag = np.zeros(ng)
         self.hmin = self._hmin(sim)
@@ -109,6 +115,13 @@ class SPHModule(Module):
             p.entropy[:] = p.u
         else:
             p.entropy[:] = (self.gamma - 1.0) * p.u / p.rho ** (self.gamma - 1.0)
+        if self.pressure_entropy:
+            # A and the pressure-weighted density y / A^(1/gamma) depend on each other: fixed-point
+            # iterations from the kernel density's A (each a density pass with h kept)
+            for _ in range(PE_INIT_ITERATIONS):
+                self._density(sim, mask, p.vel[self.gas], weight=p.entropy ** (1.0 / self.gamma))
+                p.entropy[:] = (self.gamma - 1.0) * p.u / self._rho_eff(p.entropy) ** (self.gamma - 1.0)
+            self._density(sim, mask, p.vel[self.gas], weight=p.entropy ** (1.0 / self.gamma))
         p.dAdt[:] = 0.0
         self._set_u(sim, np.arange(ng))
 
@@ -152,19 +165,26 @@ class SPHModule(Module):
         cs = 1.1 * float(np.median(p.hsml)) if self.ng else 1.0
         return Grid(p.pos[self.gas], sim.boxsize, cs)
 
-    def _density(self, sim, mask, vpred, grid=None):
+    def _density(self, sim, mask, vpred, grid=None, weight=None):
         p = sim.particles
         grid = grid if grid is not None else self._grid(sim)
         out = {"h": p.hsml, "rho": p.rho, "f": self.f, "divv": self.divv, "curl": self.curl,
-               "nngb": np.zeros(self.ng), "y": np.zeros(self.ng), "dydh": np.zeros(self.ng)}
-        rounds = compute_densities(grid, vpred, p.mass[self.gas], None, mask, p.hsml.copy(), out, self.kid,
+               "nngb": self.nngb}
+        if weight is not None:
+            out.update({"y": self.y, "dydh": self.dydh, "dndh": self.dndh})
+        rounds = compute_densities(grid, vpred, p.mass[self.gas], weight, mask, p.hsml.copy(), out, self.kid,
                                    self.ndes, self.dev, self.hmin, self.bias, p.ids[self.gas],
-                                   self._hmax_allowed(sim))
+                                   self._hmax_allowed(sim), want_y=weight is not None)
         self.stats["density_rounds"] += rounds
-        self.nngb = out["nngb"]
         return grid
 
+    def _rho_eff(self, entropy):
+        """Pressure-entropy SPH: the density of the equation of state, y / A^(1/gamma) (Hopkins 2013)."""
+        return self.y / entropy ** (1.0 / self.gamma)
+
     def _pressure(self, sim, entropy):
+        if self.pressure_entropy:
+            return self.y ** self.gamma
         rho = sim.particles.rho
         return entropy * rho ** self.gamma
 
@@ -175,7 +195,8 @@ class SPHModule(Module):
         if self.isothermal:
             return
         a = np.maximum(p.entropy[idx] + p.dAdt[idx] * self.lag[idx], 0.5 * p.entropy[idx])
-        p.u[idx] = a * p.rho[idx] ** (self.gamma - 1.0) / (self.gamma - 1.0)
+        rho = self.y[idx] / a ** (1.0 / self.gamma) if self.pressure_entropy else p.rho[idx]
+        p.u[idx] = a * rho ** (self.gamma - 1.0) / (self.gamma - 1.0)
 
     def _gas_active_aligned(self, sim, active):
         """Gas indices (gas-relative) among ``active`` and the boolean selector into ``active``."""
@@ -200,14 +221,25 @@ class SPHModule(Module):
             return
         g = self.gas
         vpred = p.vel_pred[g] if p.has("vel_pred") else p.vel[g]
-        grid = self._density(sim, mask, vpred)
         a_pred = self._predicted_entropy(sim)
+        pe = self.pressure_entropy
+        a_root = a_pred ** (1.0 / self.gamma) if pe else None
+        grid = self._density(sim, mask, vpred, weight=a_root)
         pres = self._pressure(sim, a_pred)
         rho = p.rho
         h = p.hsml
-        csnd = np.sqrt(self.gamma * pres / rho)
+        rho_eos = self.y / a_root if pe else rho
+        csnd = np.sqrt(self.gamma * pres / rho_eos)
         self.csnd = csnd
-        pterm = self.f * pres / rho**2
+        if pe:
+            xw = p.mass[g] * a_root
+            n_num = self.nngb / (FOUR_PI_3 * h**3)
+            fn = 1.0 / (1.0 + h * self.dndh / (3.0 * n_num))
+            cpe = h / (3.0 * n_num) * self.dydh * fn
+            pterm = self.y ** (self.gamma - 2.0)
+        else:
+            xw = cpe = None
+            pterm = self.f * pres / rho**2
         alpha = p.alpha if self.timedep else np.full(self.ng, self.alpha_visc)
         if self.balsara:
             adiv = np.abs(self.divv)
@@ -215,16 +247,16 @@ class SPHModule(Module):
         else:
             bal = np.ones(self.ng)
         avisc = alpha * bal
-        u_pred = pres / (rho * (self.gamma - 1.0)) if not self.isothermal else p.u
+        u_pred = pres / (rho_eos * (self.gamma - 1.0)) if not self.isothermal else p.u
         hcell = grid.cell_max(h[grid.order])
         crad = reach_radius(hcell, grid.cell_start, grid.nc, grid.cs, grid.periodic)
         acc, dvisc, dcond, vsig, nngb = compute_forces(grid, hcell, crad, vpred, p.mass[g], h, rho, pterm, csnd,
                                                       avisc, u_pred, pres, mask, self.kid, self.cond_alpha,
-                                                      self.cond_mode)
+                                                      self.cond_mode, xw, cpe)
         p.acc[g.start + act] += acc[act]
         self.vsig[act] = vsig[act]
         if not self.isothermal:
-            p.dAdt[act] = (self.gamma - 1.0) / rho[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
+            p.dAdt[act] = (self.gamma - 1.0) / rho_eos[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
         self.stats["interactions"] += float(nngb[act].sum())
         self.stats["updates"] += int(act.size)
 
@@ -247,7 +279,10 @@ class SPHModule(Module):
             # a negative dt (the limiter taking back part of a kick) is applied as it is
             a = np.where((da > -0.5 * a) | (dt < 0), a + da, 0.5 * a)
             if self.u_min > 0:
-                a_min = (self.gamma - 1.0) * self.u_min / p.rho[act] ** (self.gamma - 1.0)
+                if self.pressure_entropy:  # u = A^(1/gamma) y^(gamma-1) / (gamma-1)
+                    a_min = ((self.gamma - 1.0) * self.u_min / self.y[act] ** (self.gamma - 1.0)) ** self.gamma
+                else:
+                    a_min = (self.gamma - 1.0) * self.u_min / p.rho[act] ** (self.gamma - 1.0)
                 a = np.maximum(a, a_min)
             p.entropy[act] = a
         if self.timedep:
@@ -277,6 +312,8 @@ class SPHModule(Module):
         # GADGET-2 drift of density and smoothing length (guesses for the next density loop)
         fac = np.clip(self.divv * dt, -1.0, 1.0)
         p.rho *= np.exp(-fac)
+        if self.pressure_entropy:
+            self.y *= np.exp(-fac)
         p.hsml *= np.exp(fac / 3.0)
         self._set_u(sim, slice(None))
 
@@ -307,10 +344,9 @@ class SPHModule(Module):
             p.pressure[:] = self._pressure(sim, self._predicted_entropy(sim))
 
     def restart_state(self):
-        return {"lag": self.lag, "f": self.f, "divv": self.divv, "curl": self.curl, "vsig": self.vsig,
-                "csnd": self.csnd}
+        return {k: getattr(self, k) for k in ("lag",) + STATE_KEYS}
 
     def restore_state(self, state):
-        for k in ("lag", "f", "divv", "curl", "vsig", "csnd"):
+        for k in ("lag",) + STATE_KEYS:
             if k in state:
                 setattr(self, k, np.asarray(state[k], dtype=np.float64).copy())

@@ -10,16 +10,20 @@ def min_image(dx, box):
     return dx - box * np.round(dx / box)
 
 
-def brute_density(pos, vel, mass, h, kid, box, bias=0.0):
-    """rho, f, div v, |curl v|, N(h) at given h, summing over all pairs (minimum image: valid
-    for h < box / 2)."""
+def _pairs(pos, h, kid, box):
+    """All pairs: separations x_i - x_j (minimum image), r, q = r / h_i, w(q), dw/dq."""
     n = len(pos)
     dx = min_image(pos[:, None, :] - pos[None, :, :], box)
     r = np.sqrt((dx**2).sum(-1))
     q = r / h[:, None]
     w, dw = kernels.kernel_values(kid, q.ravel())
-    w = w.reshape(n, n)
-    dw = dw.reshape(n, n)
+    return dx, r, q, w.reshape(n, n), dw.reshape(n, n)
+
+
+def brute_density(pos, vel, mass, h, kid, box, bias=0.0):
+    """rho, f, div v, |curl v|, N(h) at given h, summing over all pairs (minimum image: valid
+    for h < box / 2)."""
+    dx, r, q, w, dw = _pairs(pos, h, kid, box)
     h3 = h[:, None] ** 3
     rho = (mass[None, :] * w / h3).sum(1)
     drho = (mass[None, :] * (-(3 * w + q * dw)) / h3 / h[:, None]).sum(1)
@@ -36,8 +40,8 @@ def brute_density(pos, vel, mass, h, kid, box, bias=0.0):
     return rho, f, divv, curl, nngb
 
 
-def brute_forces(pos, vel, mass, h, rho, pterm, csnd, avisc, u, pres, kid, box, cond_alpha=0.0, cond_mode=0):
-    """Accelerations, viscous and conductive du/dt, max signal velocity by all pairs."""
+def _force_pairs(pos, h, kid, box):
+    """Pairs 0 < r < max(h_i, h_j): separations, mask, r (1 elsewhere), W'(r, h_i), W'(r, h_j)."""
     n = len(pos)
     dx = min_image(pos[:, None, :] - pos[None, :, :], box)
     r = np.sqrt((dx**2).sum(-1))
@@ -45,6 +49,12 @@ def brute_forces(pos, vel, mass, h, rho, pterm, csnd, avisc, u, pres, kid, box, 
     rs = np.where(near, r, 1.0)
     dwi = kernels.kernel_values(kid, (rs / h[:, None]).ravel())[1].reshape(n, n) / h[:, None] ** 4
     dwj = kernels.kernel_values(kid, (rs / h[None, :]).ravel())[1].reshape(n, n) / h[None, :] ** 4
+    return dx, near, rs, dwi, dwj
+
+
+def brute_forces(pos, vel, mass, h, rho, pterm, csnd, avisc, u, pres, kid, box, cond_alpha=0.0, cond_mode=0):
+    """Accelerations, viscous and conductive du/dt, max signal velocity by all pairs."""
+    dx, near, rs, dwi, dwj = _force_pairs(pos, h, kid, box)
     dv = vel[:, None, :] - vel[None, :, :]
     vdotr = (dx * dv).sum(-1)
     wij = np.minimum(vdotr, 0) / rs
@@ -64,3 +74,27 @@ def brute_forces(pos, vel, mass, h, rho, pterm, csnd, avisc, u, pres, kid, box, 
     dcond = np.where(near, mass[None, :] * cond_alpha * vsu * (u[:, None] - u[None, :]) / rhoij * dwbar, 0.0).sum(1)
     vmax = np.maximum(np.where(near, vsig, 0.0).max(1), csnd)
     return acc, dvisc, dcond, vmax
+
+
+def brute_y(pos, weight, mass, h, kid, box, bias=0.0):
+    """Pressure-entropy sums at given h: y = sum_j m_j weight_j W(h_i) (minus the Dehnen-Aly
+    self term), dy/dh and dn/dh of the number density n = sum_j W(h_i)."""
+    _, _, q, w, dw = _pairs(pos, h, kid, box)
+    x = mass * weight
+    w0 = kernels.kernel_values(kid, np.zeros(1))[0][0]
+    y = (x[None, :] * w).sum(1) / h**3 - bias * x * w0 / h**3
+    dwh = -(3 * w + q * dw) / h[:, None] ** 4
+    dydh = (x[None, :] * dwh).sum(1) + 3 * bias * x * w0 / h**4
+    dndh = dwh.sum(1)
+    return y, dydh, dndh
+
+
+def brute_pe_pressure_acc(pos, mass, h, y, xw, cpe, gamma, kid, box):
+    """Hopkins (2013) eq. 12 pressure accelerations by all pairs (no viscosity)."""
+    dx, near, rs, dwi, dwj = _force_pairs(pos, h, kid, box)
+    q = y ** (gamma - 2)
+    xi, xj = xw[:, None], xw[None, :]
+    hfc = xi * xj / mass[:, None] * ((1 - cpe[:, None] / xj) * q[:, None] * dwi
+                                     + (1 - cpe[None, :] / xi) * q[None, :] * dwj) / rs
+    hfc = np.where(near, hfc, 0.0)
+    return -(hfc[..., None] * dx).sum(1)

@@ -1,0 +1,43 @@
+"""The numba neighbour pass of the timestep limiter against an O(N^2) twin."""
+import numpy as np
+import pytest
+
+from gadgetpy.limiter import NO_STEP, shortest_neighbour_step
+
+from sph_brute import min_image
+
+
+def brute_shortest(pos, h, step, active, box):
+    dx = min_image(pos[:, None, :] - pos[None, :, :], box)
+    r = np.sqrt((dx**2).sum(-1))
+    near = (r < np.maximum(h[:, None], h[None, :])) & active[None, :]
+    cand = np.where(near, step[None, :], NO_STEP)
+    return cand.min(1)
+
+
+@pytest.mark.parametrize("box", [np.array([1.0, 0.5, 0.25]), None])
+@pytest.mark.parametrize("clustered", [False, True])
+def test_shortest_active_neighbour_step_matches_brute_force(box, clustered):
+    rng = np.random.default_rng(11)
+    n = 3000
+    ext = box if box is not None else np.array([1.0, 0.5, 0.25])
+    pos = rng.uniform(0, 1, (n, 3)) * ext
+    if clustered:
+        pos[: n // 2] = 0.5 * ext + rng.normal(0, 0.02, (n // 2, 3))
+        if box is not None:
+            pos %= box
+    # h from 0.01 to 0.12 (< box/2 so that the minimum image is the only image)
+    h = np.exp(rng.uniform(np.log(0.01), np.log(0.12), n))
+    step = np.left_shift(1, rng.integers(3, 20, n)).astype(np.int64)
+    active = rng.uniform(size=n) < 0.2
+    got = shortest_neighbour_step(pos, h, step, active, box)
+    want = brute_shortest(pos, h, step, active, box)
+    np.testing.assert_array_equal(got, want)
+    assert (got < NO_STEP).sum() > n // 4  # the test exercises real neighbours
+
+
+def test_no_active_particle_means_no_cap():
+    rng = np.random.default_rng(1)
+    pos = rng.uniform(0, 1, (100, 3))
+    got = shortest_neighbour_step(pos, np.full(100, 0.3), np.ones(100, np.int64), np.zeros(100, bool), None)
+    assert np.all(got == NO_STEP)
