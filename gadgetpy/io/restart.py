@@ -16,8 +16,9 @@ from gadgetpy.errors import UserError
 from gadgetpy.io.atomic import AtomicFiles
 from gadgetpy.particles import Particles
 
-# Parameters that fix the timeline; a restart must be resumed with the same values.
-TIMELINE_KEYS = ("TimeBegin", "TimeMax", "MaxSizeTimestep", "ComovingIntegrationOn")
+# Parameters that fix the timeline and the expansion history; a restart must be resumed with the
+# same values (GADGET-4 too prevents changing the cosmology in the middle of a run).
+TIMELINE_KEYS = ("TimeBegin", "TimeMax", "MaxSizeTimestep", "ComovingIntegrationOn", "Omega0", "OmegaLambda")
 
 
 def restart_path(output_dir, rank=0):
