@@ -136,17 +136,20 @@ def bench_one(dist, n, ntargets, repeats, do_ptg, thetas, errtols):
 
 def matched_ratio(res):
     """Our time / pytreegrav's at pytreegrav's p99 error (log-log interpolation along our
-    relative-criterion curve), for each pytreegrav setting."""
+    relative-criterion curve), for each pytreegrav setting. When pytreegrav's error is larger
+    than our largest, our cheapest point (more accurate) gives an upper bound ("<=")."""
     ours = sorted((r for r in res["rows"] if r["code"] == "gadgetpy" and r["criterion"] == "relative"),
                   key=lambda r: r["p99"])
     out = []
     for p in (r for r in res["rows"] if r["code"] == "pytreegrav"):
         e = np.log([r["p99"] for r in ours])
         t = np.log([r["time"] for r in ours])
-        if not e[0] <= np.log(p["p99"]) <= e[-1]:
+        if np.log(p["p99"]) > e[-1]:
+            out.append((p, ("<=", float(min(r["time"] for r in ours) / p["time"]))))
+        elif np.log(p["p99"]) < e[0]:
             out.append((p, None))
-            continue
-        out.append((p, float(np.exp(np.interp(np.log(p["p99"]), e, t)) / p["time"])))
+        else:
+            out.append((p, ("=", float(np.exp(np.interp(np.log(p["p99"]), e, t)) / p["time"]))))
     return out
 
 
@@ -178,7 +181,8 @@ def markdown(results, meta):
         if mr:
             L += ["", "At equal p99 error (our relative-criterion curve interpolated to pytreegrav's p99): "
                   + "; ".join(f"pytreegrav theta {p['param']} (p99 {p['p99']:.1e}): "
-                              + (f"gadgetpy/pytreegrav time = {q:.2f}" if q is not None else "outside our range")
+                              + (f"gadgetpy/pytreegrav time {q[0]} {q[1]:.2f}" if q is not None
+                                 else "below our range")
                               for p, q in mr) + "."]
         L.append("")
     L += ["Where the time goes (measured apart, 1 thread, Plummer N = 1e5, ErrTolTheta 0.7, group size "
@@ -215,12 +219,12 @@ def plot(results, path):
     dists = sorted({r["dist"] for r in results})
     fig, axes = plt.subplots(1, len(dists), figsize=(6 * len(dists), 4.5), squeeze=False)
     for ax, dist in zip(axes[0], dists):
-        for res in (r for r in results if r["dist"] == dist):
+        for k, res in enumerate(r for r in results if r["dist"] == dist):
             for (code, crit), style in {("gadgetpy", "relative"): "o-", ("gadgetpy", "geometric"): "s--",
                                         ("pytreegrav", "geometric"): "^:"}.items():
                 rows = [r for r in res["rows"] if r["code"] == code and r["criterion"] == crit]
                 if rows:
-                    ax.loglog([r["us"] for r in rows], [r["p99"] for r in rows], style,
+                    ax.loglog([r["us"] for r in rows], [r["p99"] for r in rows], style, color=f"C{k}",
                               label=f"{code} {crit} N={res['n']:.0e}")
         ax.axhline(0.01, color="gray", lw=0.5)
         ax.set_xlabel("wall time per particle [us] (2 threads)")
