@@ -62,9 +62,13 @@ class Integrator:
         """Factors for arrays of start and end ticks (computed once per distinct pair)."""
         ti0 = np.asarray(ti0, dtype=np.int64)
         ti1 = np.asarray(ti1, dtype=np.int64)
-        pairs, inverse = np.unique(np.stack([ti0, ti1]), axis=1, return_inverse=True)
-        values = np.array([self._factor(kind, int(a), int(b)) for a, b in pairs.T], dtype=np.float64)
-        return values[inverse.ravel()]
+        if len(ti0) and ti0.min() == ti0.max() and ti1.min() == ti1.max():  # one bin: the common case
+            return np.full(len(ti0), self._factor(kind, int(ti0[0]), int(ti1[0])))
+        # a distinct pair of ticks is one integer: ticks are below 2^30, so ti0 * 2^31 + ti1 < 2^62
+        keys, inverse = np.unique(ti0 * (1 << 31) + ti1, return_inverse=True)
+        values = np.array([self._factor(kind, int(k >> 31), int(k & ((1 << 31) - 1))) for k in keys],
+                          dtype=np.float64)
+        return values[inverse]
 
     # ------------------------------------------------------------------- bins
     def ticks_for(self, dt, ti_now, a=1.0):

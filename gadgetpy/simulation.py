@@ -226,18 +226,11 @@ class Simulation:
         self.energy_log = open(os.path.join(d, "energy.txt"), mode)
         self.info_log = open(os.path.join(d, "info.txt"), mode)
         self.timings_log = open(os.path.join(d, "timings.txt"), mode)
+        self.energy_columns = None  # set at the first line, from the energies the modules report
         if new:
-            columns = ["time", "total", "kinetic", "thermal"] + self._module_energy_names()
-            self.energy_log.write("# gadgetpy energy log; columns: " + " ".join(columns) + "\n")
             self.timings_log.write("# step time dt wall_step " + " ".join(k.replace(" ", "_") for k in self.timings)
                                    + "\n")
         self.last_statistics_ti = None
-
-    def _module_energy_names(self):
-        names = []
-        for module in self.modules:
-            names += list(getattr(module, "energy_names", ()))
-        return names
 
     def energies(self):
         p = self.particles
@@ -252,8 +245,12 @@ class Simulation:
 
     def _log_energy(self):
         e = self.energies()
-        names = ["total", "kinetic", "thermal"] + self._module_energy_names()
-        self.energy_log.write(f"{self.time.t:.17g} " + " ".join(f"{e.get(n, 0.0):.17g}" for n in names) + "\n")
+        if self.energy_columns is None:
+            self.energy_columns = ["total", "kinetic", "thermal"] + sorted(set(e) - {"total", "kinetic", "thermal"})
+            if self.step == 0:
+                self.energy_log.write("# gadgetpy energy log; columns: time " + " ".join(self.energy_columns) + "\n")
+        self.energy_log.write(f"{self.time.t:.17g} " + " ".join(f"{e.get(n, 0.0):.17g}" for n in self.energy_columns)
+                              + "\n")
 
     def _statistics_due(self):
         between = self.params["TimeBetStatistics"]
