@@ -11,6 +11,7 @@ from gadgetpy.errors import UserError
 SCENES = {
     "lattice": ("gadgetpy.ic.lattice", "uniform cubic lattice in a periodic box (gas or dark matter)"),
     "plummer": ("gadgetpy.ic.plummer", "Plummer sphere in equilibrium (gravity only)"),
+    "kepler": ("gadgetpy.ic.kepler", "Kepler orbit: central mass and a test mass at pericentre (e = 0.9)"),
     "sod": ("gadgetpy.ic.sod", "3D Sod shock tube from two lattices of equal-mass particles"),
     "sedov": ("gadgetpy.ic.sedov", "3D Sedov-Taylor blast: energy in the central particles of a lattice"),
     "noh": ("gadgetpy.ic.noh", "3D Noh implosion: cold gas streaming radially inwards at |v| = 1"),
