@@ -58,10 +58,12 @@ def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, a
             continue
         bx, by, bz, bidx, _a, _b = alloc_buffers(256)
         radius = max(hall[c], reach[c])
-        m = gather_cells(c, radius, hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz, bidx)
+        m = gather_cells(c, radius, hall[c], hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz,
+                         bidx)
         if m < 0:
             bx, by, bz, bidx, _a, _b = alloc_buffers(-m)
-            m = gather_cells(c, radius, hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz, bidx)
+            m = gather_cells(c, radius, hall[c], hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz,
+                             bidx)
         for i in range(start[c], start[c + 1]):
             xi = x[i]
             yi = y[i]
@@ -121,9 +123,11 @@ def limit_timesteps(sim, factor):
     active_gas = active[(active >= gas.start) & (active < gas.stop)] - gas.start
     if len(active_gas) == 0:
         return 0
+    step = p.ti_step[gas]
+    if int(step.max()) <= factor * int(step[active_gas].min()):
+        return 0  # no step can exceed factor x the shortest active one: nothing to cap (exact)
     is_active = np.zeros(ngas, dtype=bool)
     is_active[active_gas] = True
-    step = p.ti_step[gas]
     box = None if sim.boxsize is None else np.broadcast_to(np.asarray(sim.boxsize, dtype=np.float64), (3,))
     shortest = shortest_neighbour_step(p.pos[gas], np.asarray(hsml, dtype=np.float64), step, is_active, box)
     cap = np.where(shortest < NO_STEP, shortest * factor, NO_STEP)

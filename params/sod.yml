@@ -8,7 +8,7 @@ OutputDir: output_sod
 TimeBegin: 0.0
 TimeMax: 0.2
 TimeBetSnapshot: 0.2
-TimestepLimiter: false   # all particles share the Courant step here (see docs/benchmarks.md)
+TimestepLimiter: true    # free here: all particles share the Courant step, the limiter returns at once
 MaxSizeTimestep: 0.01
 BoxSize: 2.0
 PERIODIC: true

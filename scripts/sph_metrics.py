@@ -29,3 +29,39 @@ def metric(scene, snapshot):
 
             return {"L1_vphi": l1_vphi(pos, vel)}
     raise ValueError(scene)
+
+
+def run_scene(yml, workdir, **overrides):
+    """Run params/<yml> in workdir with overrides (ICs made there); returns (output dir, wall
+    seconds, the Simulation)."""
+    import os
+    import time
+
+    import yaml
+
+    from gadgetpy.simulation import Simulation
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(root, "params", yml)) as f:
+        params = yaml.safe_load(f)
+    params.update({"InitCondFile": os.path.join(workdir, "ics.hdf5"), "OutputDir": os.path.join(workdir, "out")})
+    params.update(overrides)
+    path = os.path.join(workdir, "p.yml")
+    with open(path, "w") as f:
+        yaml.safe_dump(params, f)
+    t0 = time.perf_counter()
+    sim = Simulation.from_file(path, progress=False)
+    sim.run()
+    return os.path.join(workdir, "out"), time.perf_counter() - t0, sim
+
+
+def scene_parser(n, tmax):
+    """Command line of the scene checks: an output directory to read, or --run [--n] [--tmax]."""
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("outdir", nargs="?", help="output directory of a finished run")
+    ap.add_argument("--run", action="store_true", help="run the scene first (in a temporary directory)")
+    ap.add_argument("--n", type=int, default=n, help=f"resolution (default {n})")
+    ap.add_argument("--tmax", type=float, default=tmax, help=f"end time (default {tmax})")
+    return ap

@@ -8,30 +8,18 @@ import argparse
 import os
 import sys
 import tempfile
-import time
 
 import h5py
-import yaml
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 
 def run(pe, n, tmax, workdir):
-    from gadgetpy.simulation import Simulation
+    from sph_metrics import run_scene
 
-    with open(os.path.join(ROOT, "params", "square.yml")) as f:
-        params = yaml.safe_load(f)
-    params.update({"InitCondFile": os.path.join(workdir, "ics.hdf5"), "OutputDir": os.path.join(workdir, "out"),
-                   "InitCondGenerator": f"square --n {n} --z-bits 3", "TimeMax": tmax, "TimeBetSnapshot": tmax,
-                   "PRESSURE_ENTROPY_SPH": pe})
-    path = os.path.join(workdir, "p.yml")
-    with open(path, "w") as f:
-        yaml.safe_dump(params, f)
-    t0 = time.perf_counter()
-    sim = Simulation.from_file(path, progress=False)
-    sim.run()
-    wall = time.perf_counter() - t0
-    return os.path.join(workdir, "out"), wall, sim.step
+    out, wall, sim = run_scene("square.yml", workdir, InitCondGenerator=f"square --n {n} --z-bits 3", TimeMax=tmax,
+                               TimeBetSnapshot=tmax, PRESSURE_ENTROPY_SPH=pe)
+    return out, wall, sim.step
 
 
 def main():

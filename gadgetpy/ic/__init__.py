@@ -18,6 +18,10 @@ SCENES = {
     "gresho": ("gadgetpy.ic.gresho", "Gresho-Chan vortex as a thin 3D slab (steady rotation against pressure)"),
     "square": ("gadgetpy.ic.square", "hydrostatic square (Saitoh & Makino 2013): dense square in pressure "
                "equilibrium, thin 3D slab"),
+    "kelvin_helmholtz": ("gadgetpy.ic.kelvin_helmholtz", "Kelvin-Helmholtz instability, McNally et al. (2012) "
+                         "smooth shear layer, thin 3D slab"),
+    "evrard": ("gadgetpy.ic.evrard", "Evrard (1988) adiabatic collapse of a cold gas sphere, rho ~ 1/r (gravity + "
+               "SPH)"),
     "glass": ("gadgetpy.ic.glass", "glass: a random set relaxed by repulsive SPH-kernel forces to uniform density "
               "without a lattice's preferred directions"),
     "cosmo-box": ("gadgetpy.ic.cosmo_box", "cosmological box: Gaussian random field (Eisenstein & Hu 1998 P(k)), "

@@ -48,10 +48,10 @@ def _push(nc, cs, box, start, x, y, z, h, kid, dx_out, dy_out, dz_out):
         if start[c + 1] == start[c]:
             continue
         bx, by, bz, bidx, _a, _b = alloc_buffers(1024)
-        m = gather_cells(c, h, dummy, False, nc, cs, box, True, start, x, y, z, bx, by, bz, bidx)
+        m = gather_cells(c, h, h, dummy, False, nc, cs, box, True, start, x, y, z, bx, by, bz, bidx)
         if m < 0:
             bx, by, bz, bidx, _a, _b = alloc_buffers(-m)
-            m = gather_cells(c, h, dummy, False, nc, cs, box, True, start, x, y, z, bx, by, bz, bidx)
+            m = gather_cells(c, h, h, dummy, False, nc, cs, box, True, start, x, y, z, bx, by, bz, bidx)
         for i in range(start[c], start[c + 1]):
             fx = 0.0
             fy = 0.0

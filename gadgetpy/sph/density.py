@@ -44,10 +44,12 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz
         dummy = np.zeros(1)
         for t in range(b * nt // nblocks, (b + 1) * nt // nblocks):
             c = tcells[t]
-            m = gather_cells(c, crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+            m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
+                             bidx)
             if m < 0:
                 bx, by, bz, bidx, cj, cr2 = alloc_buffers(-m + 64)
-                m = gather_cells(c, crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+                m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
+                                 bidx)
             for i in range(start[c], start[c + 1]):
                 if not active[i]:
                     continue

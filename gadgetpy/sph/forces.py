@@ -53,10 +53,12 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
         bx, by, bz, bidx, nb, _unused = alloc_buffers(2048)
         for t in range(b * nt // nblocks, (b + 1) * nt // nblocks):
             c = tcells[t]
-            m = gather_cells(c, crad[t], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+            m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
+                             bidx)
             if m < 0:
                 bx, by, bz, bidx, nb, _unused = alloc_buffers(-m + 64)
-                m = gather_cells(c, crad[t], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+                m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by,
+                                 bz, bidx)
             for i in range(start[c], start[c + 1]):
                 if not active[i]:
                     continue
@@ -169,8 +171,8 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
     force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
                grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
                np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], s["rho"], s["pterm"], s["csnd"], s["avisc"],
-               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"], out[0], out[1], out[2], out[3],
-               out[4], out[5], nngb, get_num_threads())
+               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"], out[0],
+               out[1], out[2], out[3], out[4], out[5], nngb, get_num_threads())
     acc = np.zeros((n, 3))
     res = [np.zeros(n) for _ in range(3)]
     nres = np.zeros(n, dtype=np.int64)

@@ -150,10 +150,13 @@ def reach_radius(hcell, start, nc, cs, periodic):
 
 
 @njit(cache=True, inline="always")
-def gather_cells(c, radius, hcell, use_hcell, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx):
+def gather_cells(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx):
     """Copy the particles of every cell that may hold a neighbour of cell c into the buffers
     (positions shifted to the periodic image nearest to cell c's own images); returns the count,
-    or -needed when the buffers are too small."""
+    or -needed when the buffers are too small. Cells within ``radius`` are scanned; with
+    ``use_hcell`` a cell j is taken only if its gap to cell c is below max(rown, hcell[j])
+    (rown: the largest h of cell c's targets; radius: the reach of any cell's h over cell c),
+    otherwise if the gap is below ``radius``."""
     iz = c % nc[2]
     iy = (c // nc[2]) % nc[1]
     ix = c // (nc[1] * nc[2])
@@ -200,7 +203,7 @@ def gather_cells(c, radius, hcell, use_hcell, nc, cs, box, periodic, start, x, y
                     continue
                 lim = rmax
                 if use_hcell:
-                    lim = max(rmax, hcell[j])
+                    lim = max(rown, hcell[j])
                 if gx * gx + gy * gy + gz * gz >= lim * lim:
                     continue
                 if m + (s1 - s0) > cap:
