@@ -197,6 +197,8 @@ class Simulation:
         restart.restore_module_states(self, state["modules"])
         self._write_parameter_files()
         self._open_logs(new=False)
+        last = state["last_statistics_ti"]
+        self.last_statistics_ti = None if last < 0 else last
 
     def _write_parameter_files(self):
         """used_parameters.yml (every value the run reads, defaults filled in) and

@@ -38,6 +38,8 @@ def write_restart(sim, rank=0):
             f.attrs["next_output"] = np.int64(sim.next_output)
             f.attrs["snapshot_number"] = np.int64(sim.snapshot_number)
             f.attrs["wall_used"] = np.float64(sim.wall_used())
+            last = sim.last_statistics_ti
+            f.attrs["last_statistics_ti"] = np.int64(-1 if last is None else last)
             for key in TIMELINE_KEYS:
                 f.attrs[key] = sim.params[key]
             f.create_dataset("active", data=sim.active)
@@ -79,7 +81,8 @@ def read_restart(sim, rank=0):
         modules = {name: {k: d[...] for k, d in g.items()} for name, g in f["modules"].items()}
         return {"particles": p, "ti": int(f.attrs["ti"]), "step": int(f.attrs["step"]), "active": f["active"][...],
                 "next_output": int(f.attrs["next_output"]), "snapshot_number": int(f.attrs["snapshot_number"]),
-                "wall_used": float(f.attrs["wall_used"]), "modules": modules}
+                "wall_used": float(f.attrs["wall_used"]), "modules": modules,
+                "last_statistics_ti": int(f.attrs["last_statistics_ti"])}
 
 
 def restore_module_states(sim, states):

@@ -143,7 +143,7 @@ def _assert_same_snapshots(dir_a, dir_b):
 def test_restart_with_steps_equals_uninterrupted_run(ballistic_setup):
     tmp, ics, pos, vel, ids = ballistic_setup
     common = dict(InitCondFile=str(ics), MaxSizeTimestep=1 / 64, TimeBetSnapshot=0.1, BoxSize=1.0,
-                  PERIODIC=True, OUTPUT_IN_DOUBLEPRECISION=True, **BASE)
+                  PERIODIC=True, OUTPUT_IN_DOUBLEPRECISION=True, TimeBetStatistics=0.05, **BASE)
     full = write_params(tmp / "full.yml", OutputDir=str(tmp / "full"), **common)
     assert run_cli("run", full, "--quiet").returncode == 0
     split = write_params(tmp / "split.yml", OutputDir=str(tmp / "split"), **common)
