@@ -10,6 +10,10 @@ from gadgetpy.errors import UserError
 #: default tree parameters: leaf bucket size and target-group size of the walk
 LEAFSIZE = 8
 GROUPSIZE = 128
+#: below this many particles the walk runs on one thread: waking the thread pool costs ~0.1-10 ms
+#: per call on a loaded machine (a 2-body Kepler run calls it 3e4 times) while the walk of a
+#: few groups takes microseconds; results are the same bits on any number of threads
+SERIAL_BELOW = 1024
 #: geometric opening angle used for the first pass of the relative criterion when the caller
 #: gives none (GADGET-4 uses ErrTolTheta for the first step)
 FIRST_PASS_THETA = 0.5
@@ -85,14 +89,44 @@ def _check_bad(nbad):
             "(infinite force): give them a softening > 0 or separate them")
 
 
+class _serial_if_small:
+    """Run numba's parallel regions on one thread while inside, for n < SERIAL_BELOW."""
+
+    def __init__(self, n):
+        import numba
+
+        self.numba = numba
+        self.before = numba.get_num_threads()
+        self.switch = n < SERIAL_BELOW and self.before > 1
+
+    def __enter__(self):
+        if self.switch:
+            self.numba.set_num_threads(1)
+
+    def __exit__(self, *exc):
+        if self.switch:
+            self.numba.set_num_threads(self.before)
+        return False
+
+
 def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
-                active=None, leafsize=LEAFSIZE, groupsize=GROUPSIZE):
+                active=None, leafsize=LEAFSIZE, groupsize=GROUPSIZE, rsplit=0.0, rcut=0.0):
     """Tree accelerations, potentials and interaction counts in the input order (internal).
 
     hsoft is the spline support (2.8 x the Plummer-equivalent softening), checked arrays;
     mode 0 geometric (theta), 1 relative (alpha, thetamax, needs aold = previous |a|; with
     aold None the walk is geometric). active: bool mask of the targets (None: all). Returns
-    acc (N,3), pot (N,), nint (N,) (zero for inactive particles)."""
+    acc (N,3), pot (N,), nint (N,) (zero for inactive particles).
+    rsplit > 0 (periodic boxes): the TreePM short-range part with split scale r_s = rsplit and
+    cut-off radius rcut (lengths, not units of r_s); the mesh part is ``pm.pm_forces``.
+    Small N (< SERIAL_BELOW) runs on one thread (same bits)."""
+    with _serial_if_small(pos.shape[0]):
+        return _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                            active, leafsize, groupsize, rsplit, rcut)
+
+
+def _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                 active, leafsize, groupsize, rsplit, rcut):
     import numba
 
     from gadgetpy.gravity.tree import Tree
@@ -101,7 +135,12 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     n = pos.shape[0]
     if n == 0:
         return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
-    periodic, L, table, en, psi0 = _periodic_args(boxsize)
+    if rsplit > 0.0:
+        if boxsize is None:
+            raise UserError("gravity: the TreePM short-range force needs a periodic box")
+        periodic, L, table, en, psi0 = True, boxsize, np.zeros((2, 2, 2, 4)), 1, 0.0
+    else:
+        periodic, L, table, en, psi0 = _periodic_args(boxsize)
     tree = Tree(pos, mass, hsoft, leafsize=leafsize, boxsize=boxsize)
     o = tree.order
     act = np.ones(n, dtype=np.bool_) if active is None else np.ascontiguousarray(active[o], dtype=np.bool_)
@@ -119,7 +158,7 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     acc_s, pot_s, nint_s, nbad = tree_walk(
         tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
         float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
-        tree.start, tree.count, chunk_order, int(tree.count[groups].max()))
+        tree.start, tree.count, chunk_order, int(tree.count[groups].max()), float(rsplit), float(rcut))
     _check_bad(nbad)
     acc = np.empty_like(acc_s)
     acc[o] = acc_s
@@ -130,8 +169,34 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     return acc, pot, nint
 
 
+def treepm_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize, pmgrid,
+                  asmth=1.25, rcut=4.5, active=None, potential=True):
+    """TreePM accelerations, potentials and tree interaction counts (internal; checked arrays):
+    the short-range tree walk (split scale r_s = asmth * cell size, cut at rcut * r_s) plus the
+    long-range mesh force of ``pm.pm_forces`` on a mesh of pmgrid cells along the longest side.
+    The mesh part is computed for all particles (also inactive ones: zero for them here)."""
+    from gadgetpy.gravity import pm
+
+    rs = pm.check_split(boxsize, pmgrid, asmth, rcut)
+    acc, pot, nint = tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                                 active=active, rsplit=rs, rcut=rcut * rs)
+    n = pos.shape[0]
+    if n == 0:
+        return acc, pot, nint
+    wrapped = pos - np.floor(pos / boxsize) * boxsize
+    with _serial_if_small(n):
+        accl, potl = pm.pm_forces(wrapped, mass, G, boxsize, pmgrid, asmth, potential=potential)
+    if active is not None:
+        accl[~active] = 0.0
+    acc = acc + accl
+    if potential:
+        pot = pot + (potl if active is None else np.where(active, potl, 0.0))
+    return acc, pot, nint
+
+
 def accelerations(pos, mass, softening, G=1.0, criterion="relative", theta=0.5, errtol=0.0025,
-                  boxsize=None, potential=False, *, thetamax=1.0, return_interactions=False):
+                  boxsize=None, potential=False, *, thetamax=1.0, return_interactions=False,
+                  pmgrid=0, asmth=1.25, rcut=4.5):
     """Gravitational accelerations of N particles by the tree code a gadgetpy run uses.
 
     pos        (N,3) positions; in a periodic box they are wrapped into it.
@@ -149,6 +214,9 @@ def accelerations(pos, mass, softening, G=1.0, criterion="relative", theta=0.5, 
                per axis): nearest image + Ewald correction, like GADGET-2.
     potential  also return the potential per particle (excluding the self-interaction; in
                periodic boxes including the particle's own images, G m psi(0)).
+    pmgrid     periodic boxes: > 0 uses TreePM (GADGET's PMGRID: mesh cells along the longest
+               side; asmth = ASMTH, split scale in cells; rcut = RCUT, short-range cut-off in
+               units of the split scale) instead of tree + Ewald; see ``gravity/pm.py``.
 
     Returns acc (N,3) [, pot (N,)] [, interactions per particle (N,)].
     Raises gadgetpy.errors.UserError for bad input (naming the argument) and for coincident
@@ -166,12 +234,24 @@ def accelerations(pos, mass, softening, G=1.0, criterion="relative", theta=0.5, 
     from gadgetpy.gravity.softening import support_radius
 
     h = support_radius(eps)
+    if pmgrid and L is not None:
+        from gadgetpy.errors import ParameterError
+
+        def forces(mode, aold):
+            try:
+                return treepm_forces(pos, m, h, G, mode, theta, errtol, thetamax, aold, L,
+                                     int(pmgrid), float(asmth), float(rcut))
+            except ParameterError as exc:
+                raise UserError(f"gravity: {exc}") from None
+    else:
+        def forces(mode, aold):
+            return tree_forces(pos, m, h, G, mode, theta, errtol, thetamax, aold, L)
     if criterion == "geometric":
-        acc, pot, nint = tree_forces(pos, m, h, G, 0, theta, errtol, thetamax, None, L)
+        acc, pot, nint = forces(0, None)
     elif criterion == "relative":
-        acc, pot, nint = tree_forces(pos, m, h, G, 0, theta, errtol, thetamax, None, L)
+        acc, pot, nint = forces(0, None)
         aold = np.sqrt((acc * acc).sum(axis=1))
-        acc, pot, nint = tree_forces(pos, m, h, G, 1, theta, errtol, thetamax, aold, L)
+        acc, pot, nint = forces(1, aold)
     else:
         raise UserError(f"gravity: criterion must be 'relative' or 'geometric', got {criterion!r}")
     out = (acc,)

@@ -58,6 +58,20 @@ class GravityModule(Module):
         self.comoving = bool(_get(p, "ComovingIntegrationOn", False))
         self.name = ("tree gravity (Barnes-Hut octree, quadrupole, "
                      + ("relative opening criterion)" if self.criterion == 1 else "geometric opening criterion)"))
+        self.pmgrid = int(_get(p, "PMGRID", 0))
+        self.asmth = float(_get(p, "ASMTH", 1.25))
+        self.rcut = float(_get(p, "RCUT", 4.5))
+        self.treepm = False
+        if self.pmgrid:
+            L = self._boxsize(sim)
+            if L is None:
+                raise ParameterError("PMGRID > 0 needs a periodic box (PERIODIC and BoxSize): TreePM "
+                                     "for vacuum boundaries (GADGET's PLACEHIGHRESREGION) is not implemented")
+            from gadgetpy.gravity import pm
+
+            pm.check_split(L, self.pmgrid, self.asmth, self.rcut)
+            self.treepm = True
+            self.name = self.name[:-1] + f"; TreePM, PMGRID {self.pmgrid}, ASMTH {self.asmth:g}, RCUT {self.rcut:g})"
         self._aold = None  # |a| of the previous force computation, for the relative criterion
         self._pot = None
         self._pot_pos = None
@@ -85,6 +99,13 @@ class GravityModule(Module):
         n = p.n
         aold = self._aold if (self.criterion == 1 and self._aold is not None and len(self._aold) == n) else None
         mode = 1 if aold is not None else 0
+        if self.treepm:
+            # the mesh force of all particles every step (GADGET computes it on its own, longer step)
+            from gadgetpy.gravity import treepm_forces
+
+            return treepm_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
+                                 self.errtol, self.thetamax, aold, self._boxsize(sim), self.pmgrid,
+                                 self.asmth, self.rcut, active=active_mask)
         return tree_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
                            self.errtol, self.thetamax, aold, self._boxsize(sim), active=active_mask)
 

@@ -20,7 +20,9 @@ A node is always opened
 - in periodic boxes, when l > 0.35 of the shortest box length, so that the tabulated Ewald
   correction, applied at the node's nearest image, stays in its smooth domain.
 Periodic boxes use the nearest image plus the Ewald correction (``ewald.py``) for every node
-and particle interaction, like GADGET-2.
+and particle interaction, like GADGET-2. The TreePM short-range mode (``rsplit`` > 0) instead
+multiplies every interaction by the erfc split factors (nearest image, no Ewald correction) and
+skips nodes beyond the cut-off ``rcut``; the long range comes from the mesh (``pm.py``).
 
 Speed: the sources of a group are copied into contiguous buffers and the loop over the group's
 targets is the innermost one, with branch-free arithmetic, so LLVM vectorises it (AVX2/512)
@@ -65,14 +67,16 @@ def _wrap(d, L, half, periodic):
 
 @njit(cache=True, error_model="numpy")
 def _walk_group(gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L, half,
-                lopen, nodes, nlist, rlist, rnear):
+                lopen, rcut2, nodes, nlist, rlist, rnear):
     """Interaction list of one group into nlist (nodes) and rlist/rnear (leaves, near flags);
     returns (nnodes, nleaves), -1 for a list that is full (no arrays are reassigned in the loop:
     that would cost reference counting at every step).
 
     nodes (nn, 10): centre xyz, side l, centre of mass xyz, mass, hmax, next (as float).
     A leaf is "near" when its cube comes within the spline support of the group box (or holds
-    targets): its pairs are softened; the particles of far leaves are exact point masses."""
+    targets): its pairs are softened; the particles of far leaves are exact point masses.
+    TreePM short-range walk (rcut2 finite): nodes whose cube lies farther than sqrt(rcut2) from
+    the group box are skipped with their whole subtree (GADGET's RCUT)."""
     nn = nodes.shape[0]
     nnod = 0
     nleaf = 0
@@ -92,6 +96,13 @@ def _walk_group(gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, pe
             continue
         l = nodes[i, 3]
         l2 = l * l
+        if rcut2 < np.inf:
+            cx = max(abs(_wrap(nodes[i, 0] - gcx, L[0], half[0], periodic)) - 0.5 * l - gwx, 0.0)
+            cy = max(abs(_wrap(nodes[i, 1] - gcy, L[1], half[1], periodic)) - 0.5 * l - gwy, 0.0)
+            cz = max(abs(_wrap(nodes[i, 2] - gcz, L[2], half[2], periodic)) - 0.5 * l - gwz, 0.0)
+            if cx * cx + cy * cy + cz * cz > rcut2:
+                i = nxt
+                continue
         # distance from the centre of mass to the group box (nearest image)
         dx = max(abs(_wrap(nodes[i, 4] - gcx, L[0], half[0], periodic)) - gwx, 0.0)
         dy = max(abs(_wrap(nodes[i, 5] - gcy, L[1], half[1], periodic)) - gwy, 0.0)
@@ -260,7 +271,7 @@ def _soft_sources(nt, tb, src, ns, periodic, L, half, ewtable, halfinv, ewen):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _soft_one(tb, t, dx, dy, dz, m, h):
+def _soft_one(tb, t, dx, dy, dz, m, h, fs=1.0, fp=1.0):
     # the cubic-spline kernel of softening.spline_kernel, written with selects
     r2 = dx * dx + dy * dy + dz * dz
     r = math.sqrt(r2)
@@ -283,12 +294,113 @@ def _soft_one(tb, t, dx, dy, dz, m, h):
     zero = r2 == 0.0 and h == 0.0
     g = 0.0 if r2 == 0.0 else g
     w = 0.0 if zero else w
-    mg = m * g
+    mg = m * g * fs
     tb[4, t] -= mg * dx
     tb[5, t] -= mg * dy
     tb[6, t] -= mg * dz
-    tb[7, t] += m * w
+    tb[7, t] += m * w * fp
     return 1 if zero else 0
+
+
+# --- TreePM short-range interactions: nearest image, no Ewald correction, the Newtonian
+# kernel g(r) = 1/r replaced by erfc(r / 2 r_s) / r (GADGET-2 paper eq. 20-21). With
+# u = r / (2 r_s), E = exp(-u^2), the radial derivatives give the factors
+#   potential        f_p = erfc(u)
+#   monopole force   f_s = erfc(u) + 2 u E / sqrt(pi)
+#   quadrupole       f_q = f_s + 4 u^3 E / (3 sqrt(pi))           (Q r / r^5 and r.Q.r / r^5 terms)
+#                    f_o = f_q + 8 u^5 E / (15 sqrt(pi))          (r.Q.r r / r^7 term)
+# so that phi = -M f_p / r - (1/2) f_q r.Q.r / r^5 and
+# a = -M f_s r / r^3 + f_q Q r / r^5 - (5/2) f_o (r.Q.r) r / r^7 (f = 1: the Newtonian formulas).
+# (The trace of the quadrupole, which the tree does not store, would multiply the Laplacian of
+# the short-range kernel, a Gaussian of width r_s: neglected, like the octupole.)
+
+_TWO_SQRTPI = 1.1283791670955126  # 2 / sqrt(pi)
+
+
+@njit(cache=True, error_model="numpy")
+def _quad_sources_short(nt, tb, src, ns, L, half, inv2rs):
+    for j in range(ns):
+        sx = src[j, 0]
+        sy = src[j, 1]
+        sz = src[j, 2]
+        m = src[j, 3]
+        qxx = src[j, 4]
+        qyy = src[j, 5]
+        qzz = src[j, 6]
+        qxy = src[j, 7]
+        qxz = src[j, 8]
+        qyz = src[j, 9]
+        for t in range(nt):
+            dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+            dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+            dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+            r2 = dx * dx + dy * dy + dz * dz
+            rinv = 1.0 / math.sqrt(r2)
+            u = r2 * rinv * inv2rs
+            u2 = u * u
+            e = _TWO_SQRTPI * math.exp(-u2) * u
+            fp = math.erfc(u)
+            fs = fp + e
+            fq = fs + 0.6666666666666666 * u2 * e
+            fo = fq + 0.26666666666666666 * u2 * u2 * e
+            rinv2 = rinv * rinv
+            qrx = qxx * dx + qxy * dy + qxz * dz
+            qry = qxy * dx + qyy * dy + qyz * dz
+            qrz = qxz * dx + qyz * dy + qzz * dz
+            rqr = dx * qrx + dy * qry + dz * qrz
+            rinv3 = rinv * rinv2
+            rinv5 = rinv3 * rinv2
+            fm = m * fs * rinv3 + 2.5 * fo * rqr * rinv5 * rinv2
+            fqr5 = fq * rinv5
+            tb[4, t] += qrx * fqr5 - fm * dx
+            tb[5, t] += qry * fqr5 - fm * dy
+            tb[6, t] += qrz * fqr5 - fm * dz
+            tb[7, t] -= m * fp * rinv + 0.5 * rqr * fqr5
+
+
+@njit(cache=True, error_model="numpy")
+def _point_sources_short(nt, tb, src, ns, L, half, inv2rs):
+    for j in range(ns):
+        sx = src[j, 0]
+        sy = src[j, 1]
+        sz = src[j, 2]
+        m = src[j, 3]
+        for t in range(nt):
+            dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+            dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+            dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+            r2 = dx * dx + dy * dy + dz * dz
+            rinv = 1.0 / math.sqrt(r2)
+            u = r2 * rinv * inv2rs
+            fp = math.erfc(u)
+            fs = fp + _TWO_SQRTPI * math.exp(-u * u) * u
+            mr3 = m * fs * rinv * rinv * rinv
+            tb[4, t] -= mr3 * dx
+            tb[5, t] -= mr3 * dy
+            tb[6, t] -= mr3 * dz
+            tb[7, t] -= m * fp * rinv
+
+
+@njit(cache=True, error_model="numpy")
+def _soft_sources_short(nt, tb, src, ns, L, half, inv2rs):
+    """Spline-softened pairs times the split factors (force f_s, potential f_p), as GADGET-2's
+    short-range walk multiplies its softened pair force by the tabulated factor."""
+    nzero = 0
+    for j in range(ns):
+        sx = src[j, 0]
+        sy = src[j, 1]
+        sz = src[j, 2]
+        m = src[j, 3]
+        hj = src[j, 4]
+        for t in range(nt):
+            dx = _wrapv(tb[0, t] - sx, L[0], half[0])
+            dy = _wrapv(tb[1, t] - sy, L[1], half[1])
+            dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+            u = math.sqrt(dx * dx + dy * dy + dz * dz) * inv2rs
+            fp = math.erfc(u)
+            fs = fp + _TWO_SQRTPI * math.exp(-u * u) * u
+            nzero += _soft_one(tb, t, dx, dy, dz, m, max(tb[3, t], hj), fs, fp)
+    return nzero
 
 
 @njit(cache=True)
@@ -301,13 +413,15 @@ def _grow2(a, cap):
 @njit(parallel=True, cache=True, error_model="numpy")
 def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax, G,
               periodic, L, ewtable, ewen, psi0,
-              groups, nodes, nodequad, start, count, chunk_order, maxgroup):
+              groups, nodes, nodequad, start, count, chunk_order, maxgroup, rsplit=0.0, rcut=0.0):
     """Accelerations, potentials and interaction counts of the active particles (sorted order).
 
     nodes (nn, 10): centre xyz, side length, centre of mass xyz, mass, hmax, next;
     nodequad (nn, 6) traceless quadrupole xx, yy, zz, xy, xz, yz. Groups are processed in
     nchunks chunks of consecutive groups (neighbours in space: the walks of one chunk reuse the
     cached top of the tree), taken in the order chunk_order (a permutation of the chunks).
+    rsplit > 0 (periodic only): TreePM short-range forces with split scale r_s = rsplit and
+    cut-off rcut (absolute length): erfc split factors, nearest image, no Ewald correction.
     Returns acc (n,3), pot (n,), nint (n,), nbad (number of coincident pairs at zero softening).
     """
     n = pos.shape[0]
@@ -322,6 +436,9 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
     theta2 = theta * theta
     thetamax2 = thetamax * thetamax
     alpha_over_G = alpha / G
+    short = rsplit > 0.0
+    inv2rs = 0.5 / rsplit if short else 0.0
+    rcut2 = rcut * rcut if short else np.inf
     ngroups = groups.shape[0]
     for ic in prange(nchunks):
         c = chunk_order[ic]
@@ -371,7 +488,7 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
             while True:
                 nnod, nleaf = _walk_group(
                     gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L,
-                    half, lopen, nodes, nlist, rlist, rnear)
+                    half, lopen, rcut2, nodes, nlist, rlist, rnear)
                 if nnod >= 0 and nleaf >= 0:
                     break
                 if nnod < 0:
@@ -420,7 +537,10 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                         srcp[nfar, 2] = pos[j, 2]
                         srcp[nfar, 3] = mass[j]
                         nfar += 1
-            nzero = _soft_sources(nt, tb, srcs, nnear, periodic, L, half, ewtable, halfinv, ewen)
+            if short:
+                nzero = _soft_sources_short(nt, tb, srcs, nnear, L, half, inv2rs)
+            else:
+                nzero = _soft_sources(nt, tb, srcs, nnear, periodic, L, half, ewtable, halfinv, ewen)
             for t in range(nt):
                 if tb[3, t] == 0.0:
                     nzero -= 1  # its own pair
@@ -429,14 +549,19 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                     # w(0) = -2.8 / h (the target's own h = max(h_t, h_t))
                     tb[7, t] += mass[tidx[t]] * 2.8 / tb[3, t]
             bad[c] += nzero  # c is unique to this iteration
-            _point_sources(nt, tb, srcp, nfar, periodic, L, half, ewtable, halfinv, ewen)
-            _quad_sources(nt, tb, srcn, nnod, periodic, L, half, ewtable, halfinv, ewen)
+            if short:
+                _point_sources_short(nt, tb, srcp, nfar, L, half, inv2rs)
+                _quad_sources_short(nt, tb, srcn, nnod, L, half, inv2rs)
+            else:
+                _point_sources(nt, tb, srcp, nfar, periodic, L, half, ewtable, halfinv, ewen)
+                _quad_sources(nt, tb, srcn, nnod, periodic, L, half, ewtable, halfinv, ewen)
             for t in range(nt):
                 i = tidx[t]
                 acc[i, 0] = G * tb[4, t]
                 acc[i, 1] = G * tb[5, t]
                 acc[i, 2] = G * tb[6, t]
-                # (periodic: the self pair added the particle's own images, m psi(0))
+                # (periodic: the self pair added the particle's own images, m psi(0); TreePM:
+                # the mesh adds them)
                 pot[i] = G * tb[7, t]
                 nint[i] = npart + nnod - 1
     return acc, pot, nint, bad.sum()

@@ -11,6 +11,8 @@ the force of a 16^3 lattice on its fundamental mode is 0.3-0.4% stronger than th
 4 pi G rho psi (measured with gadgetpy.gravity.accelerations: 1.0030 geometric theta 0.5-0.3,
 1.0040 relative; an 8^3 lattice gives 1.0156 and grows 2.2% too fast by a = 0.8, which is why
 this test uses 16^3), and it makes the growth exponent ~0.6 x that larger.
+Gravity is TreePM (PMGRID 32 = 2 N^(1/3), ASMTH 1.25, RCUT 4.5): measured growth errors at
+a = 0.8 +0.27% (EdS) and +0.31% (LCDM); tree + Ewald gave -0.18% and -0.15%, ~1.4x slower.
 """
 import glob
 
@@ -46,7 +48,7 @@ def test_plane_wave_grows_as_linear_theory(tmp_path, omega0, omega_lambda):
     params = write_params(tmp_path / "p.yml", InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"),
                           ComovingIntegrationOn=1, TimeBegin=a0, TimeMax=1.0, TimeOfFirstSnapshot=a0,
                           TimeBetSnapshot=2.0, MaxSizeTimestep=0.05, Omega0=omega0, OmegaLambda=omega_lambda,
-                          HubbleParam=0.7, BoxSize=box, PERIODIC=True, SELFGRAVITY=True, TypeOfOpeningCriterion=0,
+                          HubbleParam=0.7, BoxSize=box, PERIODIC=True, SELFGRAVITY=True, PMGRID=2 * n, TypeOfOpeningCriterion=0,
                           ErrTolTheta=0.5, SofteningClassOfPartType1=1, SofteningComovingClass1=box / n / 30,
                           SofteningMaxPhysClass1=box / n / 30, OUTPUT_IN_DOUBLEPRECISION=True,
                           UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5)
