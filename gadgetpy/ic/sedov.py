@@ -16,10 +16,18 @@ def add_arguments(parser):
     parser.add_argument("--ninject", type=int, default=32, help="particles that share the energy (default 32)")
     parser.add_argument("--u-background", type=float, default=1.0e-6 / (2.0 / 3.0),
                         help="background specific energy (default: P = 1e-6 at rho = 1, gamma = 5/3)")
+    parser.add_argument("--glass", type=int, default=0, metavar="ITERATIONS",
+                        help="positions from a glass relaxed this many iterations (gadgetpy ic glass) instead of "
+                             "the lattice (default 0: lattice)")
 
 
 def make(args):
-    pos = lattice_positions(args.n, 1.0)
+    if args.glass:
+        from gadgetpy.ic.glass import glass_positions
+
+        pos = glass_positions(args.n**3, np.ones(3), iterations=args.glass)
+    else:
+        pos = lattice_positions(args.n, 1.0)
     n = len(pos)
     mass = 1.0 / n
     r = np.linalg.norm(pos - 0.5, axis=1)

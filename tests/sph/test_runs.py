@@ -8,7 +8,7 @@ import yaml
 
 from gadgetpy.simulation import Simulation
 
-# runs of minutes (most of it in the core's neighbour timestep limiter): GADGETPY_SLOW=1 to run
+# runs of tens of seconds to minutes on a loaded machine: GADGETPY_SLOW=1 to run
 slow = pytest.mark.skipif(not os.environ.get("GADGETPY_SLOW"), reason="slow physics run (set GADGETPY_SLOW=1)")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -122,8 +122,9 @@ def test_sedov_shock_radius(tmp_path):
     R = 1.1517 (E t^2 / rho)^(1/5) = 0.4585. Measured: the peak of the binned density sits at
     -3.5% (GADGET-4: -2.9%; the issue's 3% is missed by this metric), the middle of the smoothed
     jump at +3.0%: the analytic radius lies between the two, as it must for a front smeared over
-    ~h = 0.08. Energy +1.2% with the limiter (GADGET-4, global steps: +0.70%). ~130 s here, most
-    of it in the core's neighbour timestep limiter (scipy k-d tree)."""
+    ~h = 0.08. Energy +1.2% with the limiter (GADGET-4, global steps: +0.70%). The peak radius
+    depends on the binning by +-0.6% (50 / 100 / 200 / 400 bins: -2.9 / -3.5 / -2.7 / -3.9%;
+    docs/benchmarks.md). 20 s on 2 threads (was 134 s with the k-d tree limiter)."""
     from gadgetpy.ic.sedov import analytic_radius, shock_front, shock_radius
 
     f, _ = run_scene(tmp_path, "sedov.yml")
