@@ -1,4 +1,5 @@
-# DRAFT (does not run yet: needs comoving integration in the core and fast periodic gravity).
+# Runs (comoving integration and TreePM are in), but slowly: TreePM's short-range walk costs ~100-300 us
+# per particle here (docs/benchmarks.md), so the 64^3 run to z = 0 has not been done yet.
 # Dark-matter-only LambdaCDM box: 64^3 particles, 50 Mpc/h, 2LPT ICs at z = 49 (Eisenstein &
 # Hu 1998 P(k) with baryon wiggles, sigma8 0.8, ns 0.96), run to z = 0.
 # Checks: python scripts/power_spectrum.py output_cosmo_dm/snapshot_000.hdf5 --compare --no-shot-noise
@@ -31,3 +32,4 @@ ErrTolTheta: 0.5
 SofteningClassOfPartType1: 1
 SofteningComovingClass1: 20.0      # 1/40 of the mean spacing 781 kpc/h
 SofteningMaxPhysClass1: 10.0
+PMGRID: 64                         # TreePM mesh (GADGET-4 Config option)

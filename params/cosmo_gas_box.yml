@@ -1,4 +1,5 @@
-# DRAFT (does not run yet: needs comoving integration in the core, comoving SPH and fast periodic
+# DRAFT (does not run correctly yet: comoving integration and TreePM are in, but SPH has no comoving
+# form yet (hydro kick factors, a-scalings). Originally: needs comoving integration in the core, comoving SPH and fast periodic
 # gravity). Non-radiative LambdaCDM box: 2 x 32^3 particles (dark matter + gas offset by half a
 # cell, masses split by Omega_b / Omega_0), 25 Mpc/h, 2LPT ICs at z = 49, run to z = 0.
 InitCondFile: cosmo_gas_ics.hdf5

@@ -1,4 +1,5 @@
-# DRAFT (does not run yet: needs comoving integration in the core, comoving SPH and periodic
+# DRAFT (does not run correctly yet: comoving integration and TreePM are in, but SPH has no comoving
+# form yet (hydro kick factors, a-scalings). Originally: needs comoving integration in the core, comoving SPH and periodic
 # gravity). Zel'dovich pancake (TEST_PROBLEMS.md section 9; SWIFT ZeldovichPancake_3D): EdS,
 # Omega_b = 1, h = 1, lambda = 64 Mpc/h, z_i = 100, caustic at z_c = 1, T_i = 100 K, 32^3 gas.
 # Reference before z_c: gadgetpy.ic.zeldovich.analytic(q, a, box, caustic_redshift=1).

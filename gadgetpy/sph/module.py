@@ -46,6 +46,12 @@ class SPHModule(Module):
 
     def __init__(self, sim):
         p = sim.params
+        if p["ComovingIntegrationOn"]:
+            # the comoving form (a-factors of the SPH equations, GADGET-2's hydro kick) is not
+            # written yet: refuse rather than evolve the gas with the wrong equations
+            raise ParameterError(f"{sim.source}: ComovingIntegrationOn = 1 with gas: SPH in comoving coordinates is "
+                                 "not in this version of gadgetpy yet (set HydrodynamicsOn: 0 to move the gas as "
+                                 "collisionless particles)")
         self.kid = choose_kernel(p)
         ndes = p["DesNumNgb"]
         self.ndes = float(ndes) if ndes is not None else float(kernels.DEFAULT_NGB[self.kid])
