@@ -50,8 +50,8 @@ def analytic_radius(t, energy=1.0, rho0=1.0, xi0=XI0_53):
     return xi0 * (energy * t * t / rho0) ** 0.2
 
 
-def shock_radius(pos, rho, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, rmax=None):
-    """Radius of the peak of the radially binned mean density (PEERS.md's metric) and that peak."""
+def binned_mean_density(pos, rho, center, box, nbins, rmax):
+    """Bin edges, mean density and particle count per radial bin about ``center`` (periodic)."""
     d = pos - np.asarray(center)
     d -= box * np.round(d / box)
     r = np.linalg.norm(d, axis=1)
@@ -61,7 +61,12 @@ def shock_radius(pos, rho, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, rmax=None
     ok = (idx >= 0) & (idx < nbins)
     sums = np.bincount(idx[ok], weights=rho[ok], minlength=nbins)
     counts = np.bincount(idx[ok], minlength=nbins)
-    mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+    return edges, np.where(counts > 0, sums / np.maximum(counts, 1), 0.0), counts
+
+
+def shock_radius(pos, rho, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, rmax=None):
+    """Radius of the peak of the radially binned mean density (PEERS.md's metric) and that peak."""
+    edges, mean, counts = binned_mean_density(pos, rho, center, box, nbins, rmax)
     k = int(np.argmax(mean))
     return 0.5 * (edges[k] + edges[k + 1]), float(mean[k])
 
@@ -71,16 +76,7 @@ def shock_front(pos, rho, rho0=1.0, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, 
     the jump (rho0 + peak) / 2 (linear interpolation between bins): the middle of the smoothed
     discontinuity, which SPH spreads over about one smoothing length and whose peak therefore
     trails the true front by a fraction of h."""
-    d = pos - np.asarray(center)
-    d -= box * np.round(d / box)
-    r = np.linalg.norm(d, axis=1)
-    rmax = 0.5 * box if rmax is None else rmax
-    edges = np.linspace(0.0, rmax, nbins + 1)
-    idx = np.digitize(r, edges) - 1
-    ok = (idx >= 0) & (idx < nbins)
-    sums = np.bincount(idx[ok], weights=rho[ok], minlength=nbins)
-    counts = np.bincount(idx[ok], minlength=nbins)
-    mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+    edges, mean, counts = binned_mean_density(pos, rho, center, box, nbins, rmax)
     mid = 0.5 * (edges[1:] + edges[:-1])
     k = int(np.argmax(mean))
     half = 0.5 * (rho0 + mean[k])
