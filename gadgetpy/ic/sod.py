@@ -18,6 +18,9 @@ def add_arguments(parser):
     parser.add_argument("--rho-left", type=float, default=1.0)
     parser.add_argument("--p-left", type=float, default=1.0)
     parser.add_argument("--p-right", type=float, default=0.1)
+    parser.add_argument("--isothermal", action="store_true",
+                        help="isothermal tube for ISOTHERM_EQS (P = u rho): u = p_left / rho_left everywhere, so "
+                             "the right pressure is u rho_right (--p-right and --gamma are not used)")
 
 
 def _block(nx, ny, nz, x0, length_x, width):
@@ -38,8 +41,11 @@ def make(args):
     pos = np.vstack([left, right])
     rho_right = args.rho_left / 8.0
     mass = args.rho_left * 1.0 * width * width / len(left)
-    u = np.concatenate([np.full(len(left), args.p_left / ((args.gamma - 1) * args.rho_left)),
-                        np.full(len(right), args.p_right / ((args.gamma - 1) * rho_right))])
+    if args.isothermal:
+        u = np.full(len(pos), args.p_left / args.rho_left)
+    else:
+        u = np.concatenate([np.full(len(left), args.p_left / ((args.gamma - 1) * args.rho_left)),
+                            np.full(len(right), args.p_right / ((args.gamma - 1) * rho_right))])
     datasets = {"Coordinates": pos, "Velocities": np.zeros_like(pos),
                 "ParticleIDs": np.arange(1, len(pos) + 1, dtype=np.uint64), "InternalEnergy": u}
     mass_table = np.zeros(6)
@@ -115,5 +121,64 @@ def l1_errors(x, rho, vx, pressure, t, gamma=1.4, window=(0.5, 1.5), x0=1.0, rho
     particles with window[0] < x < window[1] (PEERS.md's metric)."""
     sel = (x > window[0]) & (x < window[1])
     re, ve, pe = exact_solution((x[sel] - x0) / t, rho_l, p_l, rho_l / 8.0, p_r, gamma)
+    return (float(np.mean(np.abs(rho[sel] - re))), float(np.mean(np.abs(vx[sel] - ve))),
+            float(np.mean(np.abs(pressure[sel] - pe))))
+
+
+# ---------------------------------------------------------------------------- isothermal reference
+def _iso_function(rho, rho_k, c):
+    """Isothermal analogue of Toro's f_K: the velocity jump across the left or right wave as a
+    function of the star density, and its derivative. Shock (rho > rho_K, Rankine-Hugoniot with
+    P = c^2 rho: mass flux j = c sqrt(rho rho_K)): c (rho - rho_K) / sqrt(rho rho_K); rarefaction
+    (Riemann invariant v +- c ln rho): c ln(rho / rho_K)."""
+    if rho > rho_k:
+        sq = np.sqrt(rho * rho_k)
+        return c * (rho - rho_k) / sq, c * (0.5 / sq + 0.5 * rho_k / (rho * sq))
+    return c * np.log(rho / rho_k), c / rho
+
+
+def isothermal_star_state(rho_l, rho_r, c, v_l=0.0, v_r=0.0):
+    """Density and velocity between the two waves of the isothermal Riemann problem (sound speed
+    c on both sides), by Newton iteration on f_L(rho) + f_R(rho) + v_R - v_L = 0 in ln rho."""
+    lnr = 0.5 * (np.log(rho_l) + np.log(rho_r))
+    for _ in range(100):
+        rho = np.exp(lnr)
+        fl, dl = _iso_function(rho, rho_l, c)
+        fr, dr = _iso_function(rho, rho_r, c)
+        step = (fl + fr + v_r - v_l) / ((dl + dr) * rho)
+        lnr -= step
+        if abs(step) < 1e-14:
+            break
+    rho = np.exp(lnr)
+    fl, _ = _iso_function(rho, rho_l, c)
+    fr, _ = _iso_function(rho, rho_r, c)
+    return rho, 0.5 * (v_l + v_r) + 0.5 * (fr - fl)
+
+
+def isothermal_exact_solution(xi, rho_l=1.0, rho_r=0.125, c=1.0):
+    """Density, velocity and pressure (c^2 rho) of the isothermal Sod problem (gas at rest, left
+    rarefaction, right shock) at xi = (x - x0) / t: the fan has v = xi + c and
+    rho = rho_L exp(-v / c) between the head -c and the tail v* - c; the shock moves into the gas
+    at rest at S = j / rho_R = c sqrt(rho* / rho_R) (mass flux j = c sqrt(rho* rho_R))."""
+    xi = np.asarray(xi, dtype=np.float64)
+    rho_s, v_s = isothermal_star_state(rho_l, rho_r, c)
+    s_shock = c * np.sqrt(rho_s / rho_r)
+    head, tail = -c, v_s - c
+    rho = np.full_like(xi, rho_l)
+    v = np.zeros_like(xi)
+    m = (xi >= head) & (xi < tail)
+    v[m] = xi[m] + c
+    rho[m] = rho_l * np.exp(-v[m] / c)
+    m = (xi >= tail) & (xi < s_shock)
+    rho[m], v[m] = rho_s, v_s
+    m = xi >= s_shock
+    rho[m] = rho_r
+    return rho, v, c * c * rho
+
+
+def isothermal_l1_errors(x, rho, vx, pressure, t, c=1.0, window=(0.5, 1.5), x0=1.0, rho_l=1.0, rho_r=0.125):
+    """As l1_errors, against the isothermal solution."""
+    sel = (x > window[0]) & (x < window[1])
+    re, ve, pe = isothermal_exact_solution((x[sel] - x0) / t, rho_l, rho_r, c)
     return (float(np.mean(np.abs(rho[sel] - re))), float(np.mean(np.abs(vx[sel] - ve))),
             float(np.mean(np.abs(pressure[sel] - pe))))
