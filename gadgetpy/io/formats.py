@@ -34,15 +34,21 @@ def detect_format(path):
 
 def read_file(path, expected_format=None, what="file"):
     """Read an IC or snapshot in any supported format into a SnapshotData."""
+    return scan_file(path, expected_format, what).read()
+
+
+def scan_file(path, expected_format=None, what="file"):
+    """The FileSet (headers, counts, dataset lists; no particle data) of an IC or snapshot in any
+    supported format; ``.read()`` gives what read_file gives, ``.read(ranges)`` a share of it."""
     fmt, names = detect_format(path)
     if expected_format is not None and fmt != expected_format:
         raise UserError(f"{path}: ICFormat = {expected_format} ({FORMAT_NAMES[expected_format]}) but the {what} "
                         f"is {FORMAT_NAMES[fmt]}; set ICFormat: {fmt}")
     if fmt == 3:
-        return gadget_hdf5.read_hdf5(names[0] if len(names) == 1 else path)
+        return gadget_hdf5.scan_hdf5(names[0] if len(names) == 1 else path)
     from gadgetpy.io import gadget_binary
 
-    return gadget_binary.read_binary(path)
+    return gadget_binary.scan_binary(path)
 
 
 def write_file(data, path, fmt=3, nfiles=1):

@@ -34,7 +34,7 @@ from collections import namedtuple
 import numpy as np
 
 from ..errors import InputFileError, UserError
-from .snapdata import NTYPES, SnapshotData
+from .snapdata import NTYPES, FileSet, SnapshotData
 
 ALL = tuple(range(NTYPES))
 GAS = (0,)
@@ -190,7 +190,7 @@ def binary_file_names(path):
 # ----------------------------------------------------------------------------- reading
 
 def _unpack_header(buf, offset, bo):
-    values = struct.unpack_from(bo + HEADER_FORMAT, buf, offset)
+    values = struct.unpack(bo + HEADER_FORMAT, bytes(buf[offset:offset + 256]))
     header, i = {}, 0
     for name, count in HEADER_FIELDS:
         header[name] = np.array(values[i:i + count]) if count > 1 else values[i]
@@ -201,8 +201,26 @@ def _unpack_header(buf, offset, bo):
     return header
 
 
+class _FileView:
+    """The bytes of an open file as ``len(view)`` and ``view[a:b]``, read on demand (a reader
+    walks the record markers without reading the blocks)."""
+
+    def __init__(self, f):
+        self.f = f
+        self.size = os.fstat(f.fileno()).st_size
+
+    def __len__(self):
+        return self.size
+
+    def __getitem__(self, index):
+        start, stop, _ = index.indices(self.size)
+        self.f.seek(start)
+        return self.f.read(max(stop - start, 0))
+
+
 class _Records:
-    """Walks the Fortran records of one file held in ``buf``, checking both markers."""
+    """Walks the Fortran records of one file (``buf``: its bytes or a _FileView), checking both
+    markers."""
 
     def __init__(self, path, buf, bo):
         self.path, self.buf, self.bo, self.pos = path, buf, bo, 0
@@ -211,7 +229,7 @@ class _Records:
         return self.pos >= len(self.buf)
 
     def _marker(self, offset):
-        return struct.unpack_from(self.bo + "i", self.buf, offset)[0]
+        return struct.unpack(self.bo + "i", bytes(self.buf[offset:offset + 4]))[0]
 
     def peek(self):
         """The next record's leading marker, or None at the end of the file."""
@@ -322,10 +340,10 @@ def _format2_blocks(records):
     return found
 
 
-def _decode(path, buf, bo, header, blocks, fsize):
-    """{type: {dataset: array}} of one file from its blocks."""
+def _layout(path, bo, header, blocks, fsize):
+    """{type: {dataset: (byte offset of the type's first row, dtype, components)}} of one file."""
     npart, mass = header["npart"], header["mass"]
-    particles = {t: {} for t in range(NTYPES) if npart[t] > 0}
+    layout = {t: {} for t in range(NTYPES) if npart[t] > 0}
     present = {block.label for block, _, _ in blocks}
     for label in REQUIRED:
         types = _block_types(BY_LABEL[label], npart, mass)
@@ -352,15 +370,10 @@ def _decode(path, buf, bo, header, blocks, fsize):
             raise InputFileError(
                 f"{path}: block {block.label} has {nbytes} bytes, but the header's npart "
                 f"{npart.tolist()} give {n} particles for it ({n * ncomp * itemsize} bytes)")
-        # one copy: native byte order, aligned and writable
-        values = np.frombuffer(buf, dtype, n * ncomp, offset).astype(np.dtype(dtype).newbyteorder("="))
-        if ncomp > 1:
-            values = values.reshape(n, ncomp)
-        start = 0
         for t in types:
-            particles[t][block.dataset] = values[start:start + npart[t]]
-            start += npart[t]
-    return particles
+            layout[t][block.dataset] = (offset, dtype, ncomp)
+            offset += int(npart[t]) * ncomp * itemsize
+    return layout
 
 
 def _slurp(path, size=-1):
@@ -372,23 +385,56 @@ def _slurp(path, size=-1):
         raise InputFileError(f"{path}: cannot be read ({e.strerror})") from None
 
 
-def _read_file(path):
-    """(header, particles) of one file."""
-    buf = _slurp(path)
-    fmt, bo, records, header = _read_header(path, buf)
-    n = int(header["npart"].sum())
-    if fmt == 2:
-        blocks = _format2_blocks(records)
-        pos = [nbytes for block, _, nbytes in blocks if block.label == "POS"]
-        if n and not pos:
-            raise InputFileError(f"{path}: no block POS, needed for {n} particles")
-        fsize = _float_size(path, header, pos[0] if pos else 0)
-    else:
-        if n and records.peek() is None:
-            raise InputFileError(f"{path}: truncated: file ends before block POS")
-        fsize = _float_size(path, header, records.peek() or 0)
-        blocks = _format1_blocks(records, header, fsize)
-    return header, _decode(path, buf, bo, header, blocks, fsize)
+def _scan_file(path):
+    """(header, layout) of one file, walking its record markers without reading the blocks."""
+    try:
+        f = open(path, "rb")
+    except OSError as e:
+        raise InputFileError(f"{path}: cannot be read ({e.strerror})") from None
+    with f:
+        view = _FileView(f)
+        fmt, bo, records, header = _read_header(path, view)
+        n = int(header["npart"].sum())
+        if fmt == 2:
+            blocks = _format2_blocks(records)
+            pos = [nbytes for block, _, nbytes in blocks if block.label == "POS"]
+            if n and not pos:
+                raise InputFileError(f"{path}: no block POS, needed for {n} particles")
+            fsize = _float_size(path, header, pos[0] if pos else 0)
+        else:
+            if n and records.peek() is None:
+                raise InputFileError(f"{path}: truncated: file ends before block POS")
+            fsize = _float_size(path, header, records.peek() or 0)
+            blocks = _format1_blocks(records, header, fsize)
+        return header, _layout(path, bo, header, blocks, fsize)
+
+
+class BinarySet(FileSet):
+    def __init__(self, names, counts, datasets, data, layouts):
+        super().__init__(names, counts, datasets, data)
+        self.layouts = layouts  # per file: {type: {dataset: (offset, dtype, components)}}
+
+    def read_file_rows(self, i, ranges):
+        path = self.names[i]
+        out = {}
+        try:
+            f = open(path, "rb")
+        except OSError as e:
+            raise InputFileError(f"{path}: cannot be read ({e.strerror})") from None
+        with f:
+            for t, (lo, hi) in ranges.items():
+                sets = out[t] = {}
+                for dataset, (offset, dtype, ncomp) in self.layouts[i][t].items():
+                    dtype = np.dtype(dtype)
+                    f.seek(offset + lo * ncomp * dtype.itemsize)
+                    count = (hi - lo) * ncomp
+                    values = np.fromfile(f, dtype, count)
+                    if len(values) != count:
+                        raise InputFileError(f"{path}: truncated in the {dataset} rows of type {t}")
+                    # native byte order, aligned and writable
+                    values = values.astype(dtype.newbyteorder("="), copy=False)
+                    sets[dataset] = values.reshape(hi - lo, ncomp) if ncomp > 1 else values
+        return out
 
 
 def read_binary(path):
@@ -397,6 +443,12 @@ def read_binary(path):
     ``path``: a single file, ``base.<i>`` or the base name of ``base.0, base.1, ...``.
     Raises InputFileError naming the file and block for anything malformed.
     """
+    return scan_binary(path).read()
+
+
+def scan_binary(path):
+    """The BinarySet of the file set ``path`` names: headers and block layouts checked, no
+    particle data read."""
     names = binary_file_names(path)
     if not names:  # say why
         first = _existing(path)
@@ -405,7 +457,7 @@ def read_binary(path):
         _read_header(first)
         raise InputFileError(f"{first}: not a GADGET binary file (the first record is not a "
                              f"256-byte header)")
-    files = [_read_file(name) for name in names]
+    files = [_scan_file(name) for name in names]
     first = files[0][0]
     for name, (header, _) in zip(names, files):
         if len(names) > 1 and header["num_files"] != len(names):
@@ -419,22 +471,21 @@ def read_binary(path):
         where = f"the {len(names)} files hold" if len(names) > 1 else "the file holds"
         raise InputFileError(f"{names[0]}: header npartTotal (+ HighWord) "
                              f"{first['total'].tolist()}, but {where} {held.tolist()}")
-    particles = {}
+    datasets = {}
     for t in range(NTYPES):
-        pieces = [(name, parts[t]) for name, (_, parts) in zip(names, files) if t in parts]
+        pieces = [(name, layout[t]) for name, (_, layout) in zip(names, files) if t in layout]
         if not pieces:
             continue
-        for name, datasets in pieces[1:]:
-            if datasets.keys() != pieces[0][1].keys():
-                raise InputFileError(f"{name}: type {t} has blocks for {sorted(datasets)}, but "
+        for name, sets in pieces[1:]:
+            if sets.keys() != pieces[0][1].keys():
+                raise InputFileError(f"{name}: type {t} has blocks for {sorted(sets)}, but "
                                      f"{pieces[0][0]} has {sorted(pieces[0][1])}")
-        particles[t] = {key: pieces[0][1][key] if len(pieces) == 1
-                        else np.concatenate([d[key] for _, d in pieces])
-                        for key in pieces[0][1]}
+        datasets[t] = list(pieces[0][1])
     header = {key: first[field] for key, field in HEADER_KEYS.items()}
     header["MassTable"] = first["mass"].astype(np.float64)
     header["NumFilesPerSnapshot"] = len(names)
-    return SnapshotData(header=header, particles=particles)
+    return BinarySet(names, [h["npart"] for h, _ in files], datasets, SnapshotData(header=header),
+                     [layout for _, layout in files])
 
 
 # ----------------------------------------------------------------------------- writing

@@ -15,7 +15,7 @@ import numpy as np
 from gadgetpy import fields as fieldtable
 from gadgetpy.errors import InputFileError
 from gadgetpy.io.atomic import AtomicFiles
-from gadgetpy.io.snapdata import NTYPES, SnapshotData
+from gadgetpy.io.snapdata import NTYPES, FileSet, SnapshotData
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
@@ -119,13 +119,36 @@ def _plain(value):
 
 
 def read_hdf5(path):
+    return scan_hdf5(path).read()
+
+
+class Hdf5Set(FileSet):
+    def read_file_rows(self, i, ranges):
+        name = self.names[i]
+        out = {}
+        with _open(name) as f:
+            for t, (lo, hi) in ranges.items():
+                group_name = f"PartType{t}"
+                sets = out[t] = {}
+                for dname in self.datasets[t]:
+                    try:
+                        sets[dname] = f[group_name][dname][lo:hi]
+                    except OSError as err:
+                        raise InputFileError(f"{name}: dataset {group_name}/{dname} cannot be read ({_short(err)}); "
+                                             "truncated file?") from None
+        return out
+
+
+def scan_hdf5(path):
+    """The Hdf5Set of the file set ``path`` names: headers and dataset lists checked, no data read."""
     names = hdf5_file_names(path)
     if not names:
         raise InputFileError(f"{path}: file not found (tried {path}, {path}.hdf5 and {path}.0.hdf5)"
                              if not str(path).endswith(".hdf5") else f"{path}: file not found")
-    parts = {t: {} for t in range(NTYPES)}
+    datasets = {}
+    holders = {}  # {type: [set of dataset names of each file with particles of the type]}
     data = None
-    total_read = np.zeros(NTYPES, dtype=np.int64)
+    counts = []
     for name in names:
         with _open(name) as f:
             if "Header" not in f:
@@ -133,29 +156,7 @@ def read_hdf5(path):
             header = f["Header"]
             this_file = _counts(header, "NumPart_ThisFile", name)
             if data is None:
-                hdr = {"MassTable": _attr(header, "MassTable", name).astype(np.float64)}
-                if hdr["MassTable"].shape != (NTYPES,):
-                    raise InputFileError(f"{name}: Header attribute MassTable must have 6 entries")
-                for key in _HEADER_FLOATS:
-                    value = _attr(header, key, name, required=False)
-                    if value is not None:
-                        hdr[key] = float(value.ravel()[0])
-                for key, value in header.attrs.items():
-                    if key not in hdr and key not in ("NumPart_ThisFile", "NumPart_Total", "NumPart_Total_HighWord"):
-                        hdr[key] = _plain(value)
-                totals = _attr(header, "NumPart_Total", name, required=False)
-                if totals is not None:
-                    totals = totals.astype(np.int64)
-                    high = _attr(header, "NumPart_Total_HighWord", name, required=False)
-                    if high is not None:
-                        totals = totals + (high.astype(np.int64) << 32)
-                data = SnapshotData(header=hdr)
-                data.parameters = {k: _plain(v) for k, v in f["Parameters"].attrs.items()} if "Parameters" in f else {}
-                data.config = {k: _plain(v) for k, v in f["Config"].attrs.items()} if "Config" in f else {}
-                for key in _COSMOLOGY:  # GADGET-2 wrote them in the Header, GADGET-4 in /Parameters
-                    if key not in header.attrs and key in data.parameters:
-                        data.header[key] = float(data.parameters[key])
-                expected_totals = totals
+                data, expected_totals = _header_data(f, header, name)
             for t in range(NTYPES):
                 group_name = f"PartType{t}"
                 n = int(this_file[t])
@@ -164,36 +165,57 @@ def read_hdf5(path):
                 if group_name not in f:
                     raise InputFileError(f"{name}: Header NumPart_ThisFile[{t}] = {n} but there is no {group_name} group")
                 group = f[group_name]
+                here = []
                 for dname, dset in group.items():
                     if not isinstance(dset, h5py.Dataset):
                         continue
                     if dset.shape[:1] != (n,):
                         raise InputFileError(f"{name}: dataset {group_name}/{dname} has {dset.shape[0] if dset.shape else 0} "
                                              f"rows but Header NumPart_ThisFile[{t}] = {n}")
-                    try:
-                        array = dset[...]
-                    except OSError as err:
-                        raise InputFileError(f"{name}: dataset {group_name}/{dname} cannot be read ({_short(err)}); "
-                                             "truncated file?") from None
-                    parts[t].setdefault(dname, []).append(array)
+                    here.append(dname)
                 if "Coordinates" not in group:
                     raise InputFileError(f"{name}: dataset {group_name}/Coordinates is missing")
-            total_read += this_file
+                known = datasets.setdefault(t, [])
+                known.extend(d for d in here if d not in known)
+                holders.setdefault(t, []).append(set(here))
+            counts.append(this_file)
+    total_read = np.sum(counts, axis=0)
     if expected_totals is not None and np.any(expected_totals != total_read):
         raise InputFileError(f"{names[0]}: Header NumPart_Total {expected_totals.tolist()} disagrees with the "
                              f"particles in the file set {total_read.tolist()}")
-    for t in range(NTYPES):
-        datasets = {}
-        for dname, chunks in parts[t].items():
-            datasets[dname] = chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
-        if datasets:
-            lengths = {len(a) for a in datasets.values()}
-            if lengths != {int(total_read[t])}:
-                missing = [d for d, a in datasets.items() if len(a) != total_read[t]]
-                raise InputFileError(f"{names[0]}: dataset PartType{t}/{missing[0]} is missing in some files of the set")
-            data.particles[t] = datasets
+    for t, known in datasets.items():
+        absent = [d for d in known if not all(d in h for h in holders[t])]
+        if absent:
+            raise InputFileError(f"{names[0]}: dataset PartType{t}/{absent[0]} is missing in some files of the set")
     data.header["NumFilesPerSnapshot"] = len(names)
-    return data
+    return Hdf5Set(names, counts, datasets, data)
+
+
+def _header_data(f, header, name):
+    """(SnapshotData without particles, NumPart_Total or None) from the first file's groups."""
+    hdr = {"MassTable": _attr(header, "MassTable", name).astype(np.float64)}
+    if hdr["MassTable"].shape != (NTYPES,):
+        raise InputFileError(f"{name}: Header attribute MassTable must have 6 entries")
+    for key in _HEADER_FLOATS:
+        value = _attr(header, key, name, required=False)
+        if value is not None:
+            hdr[key] = float(value.ravel()[0])
+    for key, value in header.attrs.items():
+        if key not in hdr and key not in ("NumPart_ThisFile", "NumPart_Total", "NumPart_Total_HighWord"):
+            hdr[key] = _plain(value)
+    totals = _attr(header, "NumPart_Total", name, required=False)
+    if totals is not None:
+        totals = totals.astype(np.int64)
+        high = _attr(header, "NumPart_Total_HighWord", name, required=False)
+        if high is not None:
+            totals = totals + (high.astype(np.int64) << 32)
+    data = SnapshotData(header=hdr)
+    data.parameters = {k: _plain(v) for k, v in f["Parameters"].attrs.items()} if "Parameters" in f else {}
+    data.config = {k: _plain(v) for k, v in f["Config"].attrs.items()} if "Config" in f else {}
+    for key in _COSMOLOGY:  # GADGET-2 wrote them in the Header, GADGET-4 in /Parameters
+        if key not in header.attrs and key in data.parameters:
+            data.header[key] = float(data.parameters[key])
+    return data, totals
 
 
 # ------------------------------------------------------------------------------------ writer
@@ -234,36 +256,52 @@ def split_counts(n, nfiles):
     return np.array([base + (1 if i < extra else 0) for i in range(nfiles)], dtype=np.int64)
 
 
+def file_names(path, nfiles):
+    """The names of a snapshot of ``nfiles`` files: ``path`` (+ .hdf5) for one, else ``<base>.<i>.hdf5``."""
+    path = os.fspath(path)
+    if nfiles == 1:
+        return [path if path.endswith(".hdf5") else path + ".hdf5"]
+    base = path[:-5] if path.endswith(".hdf5") else path
+    return [f"{base}.{i}.hdf5" for i in range(nfiles)]
+
+
 def write_hdf5(data, path, nfiles=1):
     """Write ``data`` as one file (``path``) or as ``nfiles`` files ``<path>.<i>.hdf5``.
 
     For nfiles > 1, ``path`` is the base name (without ``.hdf5``). All files are written under
     temporary names and renamed together at the end.
     """
-    path = os.fspath(path)
     npart = data.npart()
-    if nfiles == 1:
-        finals = [path if path.endswith(".hdf5") else path + ".hdf5"]
-    else:
-        base = path[:-5] if path.endswith(".hdf5") else path
-        finals = [f"{base}.{i}.hdf5" for i in range(nfiles)]
+    finals = file_names(path, nfiles)
     counts = np.stack([split_counts(n, nfiles) for n in npart], axis=1)  # (nfiles, 6)
     starts = np.vstack([np.zeros(NTYPES, dtype=np.int64), np.cumsum(counts, axis=0)])
+    names = {t: list(data.particles[t]) for t in data.types()}
     with AtomicFiles(finals) as temporaries:
         for i, tmp in enumerate(temporaries):
-            with h5py.File(tmp, "w") as f:
-                _write_header(f, data, counts[i], npart, nfiles)
-                for t in data.types():
-                    if counts[i][t] == 0:
-                        continue
-                    group = f.create_group(f"PartType{t}")
-                    lo, hi = starts[i][t], starts[i + 1][t]
-                    for dname, array in data.particles[t].items():
-                        dset = group.create_dataset(dname, data=np.ascontiguousarray(array[lo:hi]))
-                        field = fieldtable.by_dataset(dname)
-                        if field is not None and field.has_units:
-                            _unit_attributes(dset, field, data.parameters)
+            write_file(tmp, data, names, counts[i], npart, nfiles,
+                       lambda t, dname: data.particles[t][dname][starts[i][t]:starts[i + 1][t]])
     return finals
+
+
+def file_datasets(names, this_file):
+    """[(type, dataset)] in the order ``write_file`` writes them to a file holding ``this_file``."""
+    return [(t, dname) for t in sorted(names) if this_file[t] > 0 for dname in names[t]]
+
+
+def write_file(tmp, data, names, this_file, totals, nfiles, rows):
+    """One file of a snapshot: the header, parameters and config of ``data`` (a SnapshotData; its
+    particles are not used), then for each (type, dataset) of ``file_datasets(names, this_file)``
+    the array ``rows(type, dataset)`` with its unit attributes."""
+    with h5py.File(tmp, "w") as f:
+        _write_header(f, data, this_file, totals, nfiles)
+        groups = {}
+        for t, dname in file_datasets(names, this_file):
+            if t not in groups:
+                groups[t] = f.create_group(f"PartType{t}")
+            dset = groups[t].create_dataset(dname, data=np.ascontiguousarray(rows(t, dname)))
+            field = fieldtable.by_dataset(dname)
+            if field is not None and field.has_units:
+                _unit_attributes(dset, field, data.parameters)
 
 
 def _write_header(f, data, this_file, totals, nfiles):

@@ -62,3 +62,60 @@ class SnapshotData:
 
     def types(self):
         return sorted(t for t, n in enumerate(self.npart()) if n > 0)
+
+
+class FileSet:
+    """What the headers of an IC or snapshot file set say, read without the particle data.
+
+    Small and picklable, so that one rank can read the headers and send them to the others.
+    names    : the files, in order
+    counts   : (files, 6) int64, the particles of each type in each file
+    datasets : {type: [dataset names]} for the types with particles
+    data     : SnapshotData with the header, parameters and config of the set, no particles
+    A format module subclasses it with ``read_file_rows``; ``read`` joins the files.
+    """
+
+    def __init__(self, names, counts, datasets, data):
+        self.names = list(names)
+        self.counts = np.asarray(counts, dtype=np.int64).reshape(len(self.names), NTYPES)
+        self.datasets = datasets
+        self.data = data
+
+    def totals(self):
+        return self.counts.sum(axis=0)
+
+    def read_file_rows(self, i, ranges):
+        """{type: {dataset: array}} of rows [lo, hi) of each type in ``ranges`` of file i."""
+        raise NotImplementedError
+
+    def read(self, ranges=None):
+        """SnapshotData of rows [lo, hi) of each type's list over all files in file order
+        (``ranges``: {type: (lo, hi)}; None: every particle, as the whole-file readers return)."""
+        totals = self.totals()
+        if ranges is None:
+            ranges = {t: (0, int(totals[t])) for t in range(NTYPES) if totals[t] > 0}
+        data = SnapshotData(header=dict(self.data.header), parameters=dict(self.data.parameters),
+                            config=dict(self.data.config))
+        data.header["MassTable"] = self.data.header["MassTable"].copy()
+        starts = np.vstack([np.zeros(NTYPES, dtype=np.int64), np.cumsum(self.counts, axis=0)])
+        pieces = {t: [] for t in ranges}
+        for i in range(len(self.names)):
+            local = {}
+            for t, (lo, hi) in ranges.items():
+                a, b = max(lo, starts[i, t]), min(hi, starts[i + 1, t])
+                if b > a:
+                    local[t] = (int(a - starts[i, t]), int(b - starts[i, t]))
+            if local:
+                for t, sets in self.read_file_rows(i, local).items():
+                    pieces[t].append(sets)
+        for t in ranges:
+            if not pieces[t]:
+                if totals[t] == 0:
+                    continue
+                # an empty share: no rows, but the datasets, dtypes and shapes of the type
+                first = int(np.flatnonzero(self.counts[:, t])[0])
+                pieces[t].append(self.read_file_rows(first, {t: (0, 0)})[t])
+            chunks = pieces[t]
+            data.particles[t] = {name: chunks[0][name] if len(chunks) == 1 else np.concatenate([c[name] for c in chunks])
+                                 for name in chunks[0]}
+        return data

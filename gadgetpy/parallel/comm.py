@@ -12,6 +12,9 @@ run never imports MPI and a module's code reads the same on any rank count:
                                destination, counts[r] rows for rank r; any dtype and trailing
                                shape, sent as raw bytes (no pickling of particle data)
     comm.allgatherv(rows)      every rank's rows, concatenated in rank order
+    comm.gatherv(rows, root)   every rank's rows, concatenated in rank order, on ``root`` only
+                               (None elsewhere); counted in rows, so a rank may send > 2 GiB
+    comm.split(color)          a communicator of the ranks with the same color (rank order kept)
     comm.allgather(obj), comm.bcast(obj), comm.barrier()   small Python objects only
 
 Collective calls must be made by every rank in the same order. Integer and min/max reductions
@@ -59,6 +62,15 @@ class SerialComm:
 
     def allgatherv(self, rows):
         return np.ascontiguousarray(rows).copy()
+
+    def gatherv(self, rows, root=0):
+        return np.ascontiguousarray(rows).copy()
+
+    def split(self, color):
+        return SerialComm()
+
+    def free(self):
+        pass
 
     def allgather(self, obj):
         return [obj]
@@ -162,6 +174,35 @@ class MPIComm:
         self.comm.Allgatherv([rows.view(np.uint8).reshape(-1), self.mpi.BYTE],
                              [out.view(np.uint8).reshape(-1), (rb, rd), self.mpi.BYTE])
         return out
+
+    def gatherv(self, rows, root=0):
+        rows = np.ascontiguousarray(rows)
+        rowbytes = rows.dtype.itemsize * int(np.prod(rows.shape[1:], dtype=np.int64))
+        counts = np.array(self.comm.allgather(len(rows)), dtype=np.int64)
+        if counts.sum() >= 2**31:
+            raise ValueError("gatherv: more than 2**31 rows in total")
+        out = np.empty((int(counts.sum()),) + rows.shape[1:], dtype=rows.dtype) if self.rank == root else None
+        if rowbytes == 0:
+            return out
+        # one MPI datatype per row: counts and displacements in rows, not bytes
+        rowtype = self.mpi.BYTE.Create_contiguous(rowbytes).Commit()
+        try:
+            send = [rows.view(np.uint8).reshape(-1), len(rows), rowtype]
+            if self.rank != root:
+                self.comm.Gatherv(send, None, root=root)
+                return None
+            displ = np.concatenate(([0], np.cumsum(counts)[:-1]))
+            self.comm.Gatherv(send, [out.view(np.uint8).reshape(-1), (counts, displ), rowtype], root=root)
+            return out
+        finally:
+            rowtype.Free()
+
+    def split(self, color):
+        return MPIComm(self.comm.Split(int(color), self.rank))
+
+    def free(self):
+        if self.comm != self.mpi.COMM_WORLD:
+            self.comm.Free()
 
     def allgather(self, obj):
         return self.comm.allgather(obj)

@@ -1,0 +1,52 @@
+"""Run under mpiexec by tests/mpi/test_mpi_io.py: parallel IC reading and snapshot writing.
+
+    pio_worker.py read IC OUTDIR       each rank saves its share to OUTDIR/share.<rank>.npz, after
+                                       checking that header, parameters and config equal the
+                                       whole-file reader's
+    pio_worker.py write IC BASE NFILES MAXCONCURRENT [mixed]
+                                       read shares of IC, write them as a snapshot; 'mixed' makes
+                                       the ranks' dtypes and MassTable choices differ first
+"""
+import sys
+
+import numpy as np
+
+from gadgetpy.io import formats
+from gadgetpy.parallel import pio
+from gadgetpy.parallel.comm import world
+
+
+def same_header(a, b):
+    assert a.header.keys() == b.header.keys()
+    for key, value in a.header.items():
+        assert np.array_equal(value, b.header[key]), key
+    assert a.parameters == b.parameters and a.config == b.config
+
+
+def main(argv):
+    comm = world()
+    assert comm.size > 1
+    mode, ic = argv[0], argv[1]
+    share = pio.read_share(comm, ic)
+    if mode == "read":
+        same_header(share, formats.read_file(ic))
+        np.savez(f"{argv[2]}/share.{comm.rank}.npz",
+                 **{f"{t}/{name}": array for t, sets in share.particles.items() for name, array in sets.items()})
+        return 0
+    base, nfiles, concurrent = argv[2], int(argv[3]), int(argv[4])
+    if len(argv) > 5 and argv[5] == "mixed":
+        if comm.rank == 1:  # 64-bit IDs here, 32-bit on rank 0: the file must hold 64-bit IDs
+            for sets in share.particles.values():
+                sets["ParticleIDs"] = sets["ParticleIDs"].astype(np.uint64)
+        if comm.rank == 0 and len(share.particles[4]["ParticleIDs"]):
+            # constant masses found here (MassTable), a Masses dataset elsewhere
+            share.particles[4]["Masses"][:] = share.particles[4]["Masses"][0]
+            share.header["MassTable"][4] = share.particles[4].pop("Masses")[0]
+    written = pio.write_snapshot(comm, share, base, nfiles, max_concurrent=concurrent)
+    if comm.is_root:
+        print("\n".join(written))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
