@@ -1,7 +1,9 @@
 """The command line: gadgetpy run | ic | convert | info | params | fof | demo.
 
 User mistakes (``gadgetpy.errors.UserError``) end as one line ``gadgetpy: error: ...`` and exit
-status 1, without a traceback; warnings print as ``gadgetpy: warning: ...``.
+status 1, without a traceback; warnings print as ``gadgetpy: warning: ...``. Under MPI (more than
+one rank), any error on any rank stops every rank (``gadgetpy.parallel.failure``):
+``gadgetpy: error: (rank R) ...``, exit status 1.
 """
 import argparse
 import os
@@ -12,6 +14,7 @@ import numpy as np
 
 from gadgetpy import __version__
 from gadgetpy.errors import UserError
+from gadgetpy.parallel import failure
 
 
 def _warning_line(message, category, filename, lineno, file=None, line=None):
@@ -282,11 +285,17 @@ def main(argv=None):
         return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
                 "demo": cmd_demo, "fof": cmd_fof}[args.command](args)
     except UserError as err:
+        if failure.multi_rank():
+            failure.stop_job(err)  # every rank stops, with this rank's message
         print(f"gadgetpy: error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("gadgetpy: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:
+        if failure.multi_rank():
+            failure.stop_job(err)
+        raise
 
 
 if __name__ == "__main__":
