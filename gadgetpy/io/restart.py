@@ -4,8 +4,16 @@ One HDF5 file per rank, ``OutputDir/restartfiles/restart.<rank>.hdf5``, holding 
 field table with ``restart=True`` in its in-memory dtype, the integer time, the step and output
 counters, and each module's own state (``Module.restart_state()`` / ``restore_state()``). The
 previous restart file is kept as ``restart.<rank>.hdf5.bak`` until the new one is complete.
+
+Each file records its rank and the number of ranks (``rank``, ``nranks``; files without them come
+from one-rank runs). A run resumes on the rank count that wrote the files, as in GADGET-4: on
+another count it stops with an error naming the files and both counts, and the files of a set
+must all be of the same step. The rank and communicator are ``sim.comm``'s (the serial one when
+a Simulation has none).
 """
+import glob
 import os
+import re
 import shutil
 
 import h5py
@@ -25,14 +33,71 @@ def restart_path(output_dir, rank=0):
     return os.path.join(output_dir, "restartfiles", f"restart.{rank}.hdf5")
 
 
-def write_restart(sim, rank=0):
+def _comm(sim):
+    comm = getattr(sim, "comm", None)
+    if comm is None:
+        from gadgetpy.parallel.comm import world
+
+        comm = world()
+    return comm
+
+
+def restart_files(output_dir):
+    """The restart.<rank>.hdf5 files in OutputDir/restartfiles, in rank order."""
+    found = []
+    for name in glob.glob(os.path.join(glob.escape(output_dir), "restartfiles", "restart.*.hdf5")):
+        match = re.fullmatch(r"restart\.(\d+)\.hdf5", os.path.basename(name))
+        if match:
+            found.append((int(match.group(1)), name))
+    return [name for _, name in sorted(found)]
+
+
+def _recorded_ranks(path):
+    try:
+        with h5py.File(path, "r") as f:
+            return int(f.attrs["nranks"]) if "nranks" in f.attrs else 1
+    except OSError:
+        raise UserError(f"{path}: restart file cannot be read (truncated?); the previous one is {path}.bak") from None
+
+
+def check_rank_count(output_dir, size, source):
+    """UserError unless the restart files in ``output_dir`` were written by ``size`` ranks."""
+    files = restart_files(output_dir)
+    first = restart_path(output_dir, 0)
+    if not os.path.exists(first):
+        if files:
+            raise UserError(f"{source}: --restart given but there is no restart file {first} (there are "
+                            f"{', '.join(files)})")
+        return
+    written_by = _recorded_ranks(first)
+    if written_by != size:
+        last = restart_path(output_dir, written_by - 1)
+        names = first if written_by == 1 else f"{first} .. {os.path.basename(last)}"
+        raise UserError(f"{source}: the restart files {names} were written by a run on {written_by} MPI "
+                        f"rank{'s' if written_by > 1 else ''}, and this run has {size}; a run resumes on the rank "
+                        f"count that wrote its restart files (start it with mpirun -n {written_by})")
+    for rank in range(size):
+        path = restart_path(output_dir, rank)
+        if not os.path.exists(path):
+            raise UserError(f"{source}: --restart on {size} ranks but the restart file {path} of rank {rank} "
+                            "is missing")
+
+
+def write_restart(sim, rank=None):
+    comm = _comm(sim)
+    rank = comm.rank if rank is None else rank
     path = restart_path(sim.output_dir, rank)
     os.makedirs(os.path.dirname(path), exist_ok=True)
     if os.path.exists(path):
         shutil.copyfile(path, path + ".bak")
+    if rank == 0:  # files of an earlier run on more ranks would make the set ambiguous
+        for stale in restart_files(sim.output_dir)[comm.size:]:
+            os.remove(stale)
     p = sim.particles
     with AtomicFiles([path]) as (tmp,):
         with h5py.File(tmp, "w") as f:
+            f.attrs["rank"] = np.int32(rank)
+            f.attrs["nranks"] = np.int32(comm.size)
             f.attrs["ti"] = np.int64(sim.ti)
             f.attrs["step"] = np.int64(sim.step)
             f.attrs["next_output"] = np.int64(sim.next_output)
@@ -57,8 +122,11 @@ def write_restart(sim, rank=0):
     return path
 
 
-def read_restart(sim, rank=0):
+def read_restart(sim, rank=None):
+    comm = _comm(sim)
+    rank = comm.rank if rank is None else rank
     path = restart_path(sim.output_dir, rank)
+    check_rank_count(sim.output_dir, comm.size, sim.source)
     if not os.path.exists(path):
         raise UserError(f"{sim.source}: --restart given but there is no restart file {path}")
     try:
@@ -79,6 +147,11 @@ def read_restart(sim, rank=0):
             p.allocate(name)
             getattr(p, name)[...] = dset[...]
         modules = {name: {k: d[...] for k, d in g.items()} for name, g in f["modules"].items()}
+        steps = comm.allgather((int(f.attrs["step"]), int(f.attrs["ti"])))
+        if len(set(steps)) > 1:
+            raise UserError(f"{path}: the restart files of the {comm.size} ranks are of different steps "
+                            f"{[s for s, _ in steps]} (a run stopped while writing them?); the previous ones are "
+                            "the restart.<rank>.hdf5.bak files")
         return {"particles": p, "ti": int(f.attrs["ti"]), "step": int(f.attrs["step"]), "active": f["active"][...],
                 "next_output": int(f.attrs["next_output"]), "snapshot_number": int(f.attrs["snapshot_number"]),
                 "wall_used": float(f.attrs["wall_used"]), "modules": modules,
