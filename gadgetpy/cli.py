@@ -14,7 +14,7 @@ import numpy as np
 
 from gadgetpy import __version__
 from gadgetpy.errors import UserError
-from gadgetpy.parallel import failure
+from gadgetpy.parallel import failure, threads
 
 
 def _warning_line(message, category, filename, lineno, file=None, line=None):
@@ -271,6 +271,7 @@ def build_parser(with_fof_options=True):
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     warnings.showwarning = _warning_line
+    threads.one_thread_per_rank()  # under mpirun, unless NUMBA_NUM_THREADS says otherwise
     parser = build_parser(with_fof_options=bool(argv) and argv[0] == "fof")
     from gadgetpy.ic import SCENES
 

@@ -33,7 +33,7 @@ class MPIResult:
 
 def run_mpi(args, n=2, timeout=120, cwd=None, env=None):
     """Run ``mpiexec -n n <python> ARGS`` (ARGS: a script and its arguments, or ``-m module ...``);
-    returns an MPIResult. A job still running after ``timeout`` seconds is killed (its whole
+    returns an MPIResult (``env``: variables to set, None to remove). A job still running after ``timeout`` seconds is killed (its whole
     process group) and the test fails: a hang is a bug."""
     launcher = mpiexec()
     if launcher is None:
@@ -41,7 +41,11 @@ def run_mpi(args, n=2, timeout=120, cwd=None, env=None):
     full_env = dict(os.environ)
     full_env["PYTHONPATH"] = ROOT + os.pathsep + full_env.get("PYTHONPATH", "")
     full_env.setdefault("NUMBA_NUM_THREADS", "1")
-    full_env.update(env or {})
+    for key, value in (env or {}).items():  # None removes a variable
+        if value is None:
+            full_env.pop(key, None)
+        else:
+            full_env[key] = value
     command = [launcher, "-n", str(n), sys.executable, *map(str, args)]
     start = time.perf_counter()
     job = subprocess.Popen(command, cwd=cwd, env=full_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

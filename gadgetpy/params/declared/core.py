@@ -17,7 +17,8 @@ declare(
     Param("SnapFormat", int, 3, "", "snapshot format; gadgetpy writes 3 (HDF5); formats 1 and 2 through "
           "'gadgetpy convert'", CORE, choices=(3,)),
     Param("NumFilesPerSnapshot", int, 1, "", "files per snapshot (several: snapdir_NNN/)", CORE, minimum=1),
-    Param("MaxFilesWithConcurrentIO", int, 1, "", "files written at the same time under MPI", CORE, minimum=1),
+    Param("MaxFilesWithConcurrentIO", int, 0, "", "snapshot files written at the same time under MPI (0: all "
+          "NumFilesPerSnapshot at once)", CORE, minimum=0),
     Param("InitCondGenerator", str, "", "", "gadgetpy extension: 'SCENE [options]' of 'gadgetpy ic' that "
           "makes InitCondFile when that file does not exist yet", CORE),
     # --- times
