@@ -3,9 +3,11 @@
     pio_worker.py read IC OUTDIR       each rank saves its share to OUTDIR/share.<rank>.npz, after
                                        checking that header, parameters and config equal the
                                        whole-file reader's
-    pio_worker.py write IC BASE NFILES MAXCONCURRENT [mixed]
+    pio_worker.py write IC BASE NFILES MAXCONCURRENT [mixed|fail]
                                        read shares of IC, write them as a snapshot; 'mixed' makes
-                                       the ranks' dtypes and MassTable choices differ first
+                                       the ranks' dtypes and MassTable choices differ first;
+                                       'fail': rank 1's file write fails half-way (a full disk),
+                                       and each rank prints what write_snapshot raised
 """
 import sys
 
@@ -42,9 +44,29 @@ def main(argv):
             # constant masses found here (MassTable), a Masses dataset elsewhere
             share.particles[4]["Masses"][:] = share.particles[4]["Masses"][0]
             share.header["MassTable"][4] = share.particles[4].pop("Masses")[0]
+    if len(argv) > 5 and argv[5] == "fail":
+        return write_failing_on_rank_1(comm, share, base, nfiles, concurrent)
     written = pio.write_snapshot(comm, share, base, nfiles, max_concurrent=concurrent)
     if comm.is_root:
         print("\n".join(written))
+    return 0
+
+
+def write_failing_on_rank_1(comm, share, base, nfiles, concurrent):
+    from gadgetpy.io import gadget_hdf5
+
+    if comm.rank == 1:
+        real = gadget_hdf5._unit_attributes
+
+        def disk_full(dset, field, parameters):  # after the file and its first dataset exist
+            real(dset, field, parameters)
+            raise OSError(28, "No space left on device")
+
+        gadget_hdf5._unit_attributes = disk_full
+    try:
+        pio.write_snapshot(comm, share, base, nfiles, max_concurrent=concurrent)
+    except Exception as err:
+        print(f"rank {comm.rank} raised {type(err).__name__}: {err}", flush=True)
     return 0
 
 

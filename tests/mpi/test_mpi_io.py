@@ -2,6 +2,7 @@
 mpiexec, and the one-rank cases against the whole-file reader and writer, bit for bit."""
 import glob
 import os
+import re
 
 import h5py
 import numpy as np
@@ -210,3 +211,40 @@ def test_snapshot_with_more_files_than_ranks(tmp_path):
     assert back.header["NumFilesPerSnapshot"] == 5
     for t, sets in sample().particles.items():
         np.testing.assert_array_equal(by_id(back.particles[t])["Velocities"], by_id(sets)["Velocities"])
+
+
+def test_failed_file_write_on_one_rank_leaves_no_snapshot(tmp_path):
+    ics = write_ics(tmp_path, 3, 1)
+    base = str(tmp_path / "snap_002")
+    result = run_worker("pio_worker", "write", ics, base, 2, 0, "fail", timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "rank 1 raised OSError: [Errno 28] No space left on device" in result.stdout, result.stdout
+    assert re.search(r"rank 0 raised UserError: .*snap_002\.0\.hdf5: snapshot not written: rank 1 failed "
+                     r"\(OSError: \[Errno 28\] No space left on device\)", result.stdout), result.stdout
+    assert os.listdir(tmp_path) == [os.path.basename(ics)]  # no file, no temporary left
+
+
+def test_yt_and_pynbody_read_a_snapshot_written_by_two_ranks(tmp_path):
+    yt = pytest.importorskip("yt")
+    pynbody = pytest.importorskip("pynbody")
+    ics = write_ics(tmp_path, 3, 1)
+    base = str(tmp_path / "snap_003")
+    result = run_worker("pio_worker", "write", ics, base, 2, 0, timeout=120)
+    assert result.returncode == 0, result.stderr
+    ref = sample()
+    ids = np.concatenate([ref.particles[t]["ParticleIDs"] for t in sorted(ref.particles)]).astype(np.int64)
+    pos = np.concatenate([ref.particles[t]["Coordinates"] for t in sorted(ref.particles)]).astype(np.float64)
+    order = np.argsort(ids)
+    snap = pynbody.load(base)
+    assert len(snap) == len(ids)
+    mine = np.argsort(np.asarray(snap["iord"]))
+    np.testing.assert_array_equal(np.asarray(snap["iord"])[mine], ids[order])
+    np.testing.assert_allclose(np.asarray(snap["pos"].in_original_units())[mine], pos[order], rtol=1e-6)
+    ds = yt.load(f"{base}.0.hdf5")
+    region = ds.all_data()
+    got_ids = np.asarray(region["all", "ParticleIDs"]).astype(np.int64)
+    assert len(got_ids) == len(ids)
+    got_pos = np.asarray(region["all", "Coordinates"].to("code_length"))
+    mine = np.argsort(got_ids)
+    np.testing.assert_array_equal(got_ids[mine], ids[order])
+    np.testing.assert_allclose(got_pos[mine], pos[order], rtol=1e-6)
