@@ -316,9 +316,91 @@ def _soft_one(tb, t, dx, dy, dz, m, h, fs=1.0, fp=1.0):
 
 _TWO_SQRTPI = 1.1283791670955126  # 2 / sqrt(pi)
 
+# The split factors are computed with branch-free polynomial arithmetic that LLVM vectorises
+# (math.erfc and math.exp are library calls it cannot vectorise: with them the short-range
+# sources cost 7-10 ns per pair against 1.5-3 ns for the Newtonian ones, ~90% of the TreePM
+# walk). A table lookup (GADGET's shortrange_table) was tried too: LLVM does not vectorise
+# the gathers here (AVX2 code), 10-17 ns per pair. The box lengths are read into scalars
+# before the loops: read from the array inside, they are reloaded every iteration (tb may
+# alias them) and that alone cost 3.5x on the point-mass loop.
+#   E = exp(-u^2): exp(y)^64 with y = -u^2 / 64 in [-0.5625, 0] by its Taylor series to
+#       degree 13 (relative error 4e-13 for u <= 6; u is clamped at 6, where the factors are
+#       below 6e-13 of the Newtonian ones: beyond RCUT = 4.5 r_s, u = 2.25, nothing matters);
+#   erfc(u) = t P5(t) E, t = 1 / (1 + p u) (Abramowitz & Stegun 7.1.26): absolute error
+#       <= 1.5e-7 (measured 1.4e-7; test_treepm checks both against scipy).
+# So the pair forces differ from the exact split by <= 1.5e-7 of the Newtonian pair force,
+# three orders below the tree's opening error.
+SPLIT_UCLAMP = 6.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _exp_mu2(u):
+    uc = min(u, SPLIT_UCLAMP)
+    y = uc * uc * -0.015625
+    p = 1.6059043836821613e-10
+    p = p * y + 2.08767569878681e-09
+    p = p * y + 2.505210838544172e-08
+    p = p * y + 2.755731922398589e-07
+    p = p * y + 2.7557319223985893e-06
+    p = p * y + 2.48015873015873e-05
+    p = p * y + 0.0001984126984126984
+    p = p * y + 0.001388888888888889
+    p = p * y + 0.008333333333333333
+    p = p * y + 0.041666666666666664
+    p = p * y + 0.16666666666666666
+    p = p * y + 0.5
+    p = p * y + 1.0
+    p = p * y + 1.0
+    p = p * p
+    p = p * p
+    p = p * p
+    p = p * p
+    p = p * p
+    return p * p
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _split2(u):
+    """(f_p, 2 u E / sqrt(pi)) at u = r / (2 r_s): f_p = erfc(u) and f_s = f_p + the second."""
+    e = _exp_mu2(u)
+    t = 1.0 / (1.0 + 0.3275911 * u)
+    fp = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027
+                                                                       + t * 1.061405429)))) * e
+    return fp, _TWO_SQRTPI * u * e
+
+
+@njit(cache=True, error_model="numpy")
+def split_factors(u):
+    """(f_p, f_s, f_q, f_o) at the values u (1D array) as the short-range loops compute them
+    (for tests)."""
+    out = np.empty((4, u.shape[0]))
+    for k in range(u.shape[0]):
+        fp, e = _split2(u[k])
+        u2 = u[k] * u[k]
+        fs = fp + e
+        fq = fs + 0.6666666666666666 * u2 * e
+        out[0, k] = fp
+        out[1, k] = fs
+        out[2, k] = fq
+        out[3, k] = fq + 0.26666666666666666 * u2 * u2 * e
+    return out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _wraps(d, L, half):
+    # nearest image for |d| < L (selects; scalars, not array reads, inside the loops)
+    d = d - L if d > half else d
+    return d + L if d < -half else d
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _box_scalars(L, half):
+    return L[0], L[1], L[2], half[0], half[1], half[2]
+
 
 @njit(cache=True, error_model="numpy")
 def _quad_sources_short(nt, tb, src, ns, L, half, inv2rs):
+    Lx, Ly, Lz, hx, hy, hz = _box_scalars(L, half)
     for j in range(ns):
         sx = src[j, 0]
         sy = src[j, 1]
@@ -331,15 +413,14 @@ def _quad_sources_short(nt, tb, src, ns, L, half, inv2rs):
         qxz = src[j, 8]
         qyz = src[j, 9]
         for t in range(nt):
-            dx = _wrapv(tb[0, t] - sx, L[0], half[0])
-            dy = _wrapv(tb[1, t] - sy, L[1], half[1])
-            dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+            dx = _wraps(tb[0, t] - sx, Lx, hx)
+            dy = _wraps(tb[1, t] - sy, Ly, hy)
+            dz = _wraps(tb[2, t] - sz, Lz, hz)
             r2 = dx * dx + dy * dy + dz * dz
             rinv = 1.0 / math.sqrt(r2)
             u = r2 * rinv * inv2rs
             u2 = u * u
-            e = _TWO_SQRTPI * math.exp(-u2) * u
-            fp = math.erfc(u)
+            fp, e = _split2(u)
             fs = fp + e
             fq = fs + 0.6666666666666666 * u2 * e
             fo = fq + 0.26666666666666666 * u2 * u2 * e
@@ -360,21 +441,20 @@ def _quad_sources_short(nt, tb, src, ns, L, half, inv2rs):
 
 @njit(cache=True, error_model="numpy")
 def _point_sources_short(nt, tb, src, ns, L, half, inv2rs):
+    Lx, Ly, Lz, hx, hy, hz = _box_scalars(L, half)
     for j in range(ns):
         sx = src[j, 0]
         sy = src[j, 1]
         sz = src[j, 2]
         m = src[j, 3]
         for t in range(nt):
-            dx = _wrapv(tb[0, t] - sx, L[0], half[0])
-            dy = _wrapv(tb[1, t] - sy, L[1], half[1])
-            dz = _wrapv(tb[2, t] - sz, L[2], half[2])
+            dx = _wraps(tb[0, t] - sx, Lx, hx)
+            dy = _wraps(tb[1, t] - sy, Ly, hy)
+            dz = _wraps(tb[2, t] - sz, Lz, hz)
             r2 = dx * dx + dy * dy + dz * dz
             rinv = 1.0 / math.sqrt(r2)
-            u = r2 * rinv * inv2rs
-            fp = math.erfc(u)
-            fs = fp + _TWO_SQRTPI * math.exp(-u * u) * u
-            mr3 = m * fs * rinv * rinv * rinv
+            fp, e = _split2(r2 * rinv * inv2rs)
+            mr3 = m * (fp + e) * rinv * rinv * rinv
             tb[4, t] -= mr3 * dx
             tb[5, t] -= mr3 * dy
             tb[6, t] -= mr3 * dz
@@ -385,6 +465,7 @@ def _point_sources_short(nt, tb, src, ns, L, half, inv2rs):
 def _soft_sources_short(nt, tb, src, ns, L, half, inv2rs):
     """Spline-softened pairs times the split factors (force f_s, potential f_p), as GADGET-2's
     short-range walk multiplies its softened pair force by the tabulated factor."""
+    Lx, Ly, Lz, hx, hy, hz = _box_scalars(L, half)
     nzero = 0
     for j in range(ns):
         sx = src[j, 0]
@@ -393,13 +474,11 @@ def _soft_sources_short(nt, tb, src, ns, L, half, inv2rs):
         m = src[j, 3]
         hj = src[j, 4]
         for t in range(nt):
-            dx = _wrapv(tb[0, t] - sx, L[0], half[0])
-            dy = _wrapv(tb[1, t] - sy, L[1], half[1])
-            dz = _wrapv(tb[2, t] - sz, L[2], half[2])
-            u = math.sqrt(dx * dx + dy * dy + dz * dz) * inv2rs
-            fp = math.erfc(u)
-            fs = fp + _TWO_SQRTPI * math.exp(-u * u) * u
-            nzero += _soft_one(tb, t, dx, dy, dz, m, max(tb[3, t], hj), fs, fp)
+            dx = _wraps(tb[0, t] - sx, Lx, hx)
+            dy = _wraps(tb[1, t] - sy, Ly, hy)
+            dz = _wraps(tb[2, t] - sz, Lz, hz)
+            fp, e = _split2(math.sqrt(dx * dx + dy * dy + dz * dz) * inv2rs)
+            nzero += _soft_one(tb, t, dx, dy, dz, m, max(tb[3, t], hj), fp + e, fp)
     return nzero
 
 

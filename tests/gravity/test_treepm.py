@@ -219,3 +219,24 @@ def test_bad_meshes_are_parameter_errors():
         pm.check_split([1.0, 1.0, 1.0], 8, 1.25, 4.5)
     with pytest.raises(UserError, match="PMGRID"):
         accelerations(np.random.default_rng(0).random((10, 3)), 1.0, 0.01, boxsize=1.0, pmgrid=8)
+
+
+def test_split_factors_match_the_exact_erfc_split():
+    """The short-range loops compute the split factors by polynomial arithmetic (walk.py):
+    erfc by Abramowitz & Stegun 7.1.26 (|error| <= 1.5e-7), exp(-u^2) by a Taylor series and six
+    squarings (relative error ~ 64 x 2.2e-16 x 13 terms); the factors combine erfc and
+    2 u E / sqrt(pi) with coefficients 1, 2/3 u^2, 4/15 u^4 (all <= 1 times E u^n, bounded), so
+    each factor's absolute error is the erfc error plus <= 1e-12. Bound 1.5e-7 + 1e-12 in units of
+    the Newtonian factor 1, everywhere in u (beyond the clamp at u = 6 the exact factors are below
+    6e-13)."""
+    from gadgetpy.gravity.walk import split_factors
+
+    u = np.linspace(0.0, 30.0, 300001)
+    e = 2.0 / SQRTPI * u * np.exp(-u * u)
+    fp = erfc(u)
+    fs = fp + e
+    fq = fs + 2.0 / 3.0 * u * u * e
+    fo = fq + 4.0 / 15.0 * u**4 * e
+    err = np.abs(split_factors(u) - np.array([fp, fs, fq, fo])).max(axis=1)
+    print("split factors: max abs error", err)
+    assert np.all(err < 1.5e-7 + 1e-12)
