@@ -271,32 +271,32 @@ def build_parser(with_fof_options=True):
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     warnings.showwarning = _warning_line
-    threads.one_thread_per_rank()  # under mpirun, unless NUMBA_NUM_THREADS says otherwise
-    parser = build_parser(with_fof_options=bool(argv) and argv[0] == "fof")
-    from gadgetpy.ic import SCENES
-
+    if failure.multi_rank():  # any error, on any rank, stops every rank (parallel/failure.py)
+        threads.one_thread_per_rank()  # unless NUMBA_NUM_THREADS says otherwise
+        return failure.run_on_every_rank(lambda: _command(argv))
     try:
-        if len(argv) >= 2 and argv[0] == "ic" and argv[1] in SCENES:
-            # a scene has its own options: its parser takes the rest of the line
-            return cmd_ic(argv[1], argv[2:])
-        args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help()
-            return 2
-        return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
-                "demo": cmd_demo, "fof": cmd_fof}[args.command](args)
+        return _command(argv)
     except UserError as err:
-        if failure.multi_rank():
-            failure.stop_job(err)  # every rank stops, with this rank's message
         print(f"gadgetpy: error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("gadgetpy: interrupted", file=sys.stderr)
         return 130
-    except Exception as err:
-        if failure.multi_rank():
-            failure.stop_job(err)
-        raise
+
+
+def _command(argv):
+    parser = build_parser(with_fof_options=bool(argv) and argv[0] == "fof")
+    from gadgetpy.ic import SCENES
+
+    if len(argv) >= 2 and argv[0] == "ic" and argv[1] in SCENES:
+        # a scene has its own options: its parser takes the rest of the line
+        return cmd_ic(argv[1], argv[2:])
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
+            "demo": cmd_demo, "fof": cmd_fof}[args.command](args)
 
 
 if __name__ == "__main__":

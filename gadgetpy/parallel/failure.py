@@ -10,6 +10,11 @@ command line catches everything on a multi-rank job and calls ``stop_job``: it p
 MPI_Abort, which makes the launcher (MPICH's hydra mpiexec, Open MPI's mpirun, srun) kill every
 rank of the job; the exit status is 1. On one rank nothing here is used: the command line keeps
 its one-line error and exit status 1 for a UserError, and its traceback for a bug.
+
+Measured with MPICH's hydra: a rank that merely exits (``sys.exit(1)``, even before MPI_Init)
+while another waits in a collective call leaves that one waiting forever, so
+``run_on_every_rank`` also aborts on a non-zero exit status, and initialises MPI on every rank
+at the start (MPI_Abort from a rank waits in MPI_Init until every rank has called it).
 """
 import sys
 import traceback
@@ -29,6 +34,33 @@ def message(err, rank):
         return f"gadgetpy: error: (rank {rank}) {err}\n"
     trace = "".join(traceback.format_exception(type(err), err, err.__traceback__))
     return trace + f"gadgetpy: error: (rank {rank}) {type(err).__name__}: {err}\n"
+
+
+def run_on_every_rank(command):
+    """``command()`` (returning an exit status) on a multi-rank job: an exception, a SystemExit
+    or a return with a non-zero status on this rank aborts the whole job."""
+    from gadgetpy.parallel.comm import world
+
+    comm = world()
+    try:
+        status = command()
+    except SystemExit as done:
+        status = done.code
+        if isinstance(status, str):
+            sys.stderr.write(f"gadgetpy: error: (rank {comm.rank}) {status}\n")
+            status = 1
+        if not status:
+            raise
+    except KeyboardInterrupt:
+        sys.stderr.write(f"gadgetpy: interrupted (rank {comm.rank})\n")
+        status = 130
+    except BaseException as err:  # noqa: BLE001 - every failure stops the job
+        stop_job(err, comm)
+    if status:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        comm.abort(int(status))
+    return status
 
 
 def stop_job(err, comm=None, code=1):

@@ -3,6 +3,7 @@ collective call (as it would in a particle exchange), and the job must still end
 
     fail_worker.py missing-ic MISSING   rank 1: `gadgetpy info MISSING` (a UserError)
     fail_worker.py bug FILE             rank 1: `gadgetpy info FILE` with an injected exception
+    fail_worker.py bad-args WORD        rank 1: `gadgetpy WORD` (argparse exits with status 2)
     fail_worker.py bad-share IC         both ranks read their share of IC and load it as a run
                                         does; only rank 1's share has the bad value
 
@@ -44,6 +45,8 @@ def main(argv):
 
         cli.cmd_info = broken
     mark()
+    if mode == "bad-args":
+        return cli.main([path])
     return cli.main(["info", path])
 
 

@@ -40,6 +40,15 @@ def test_unexpected_exception_on_one_rank_stops_the_job_with_its_traceback(tmp_p
     assert after < LIMIT, after
 
 
+def test_an_exit_status_on_one_rank_stops_the_job():
+    """A rank that only exits (here argparse's status 2) would leave the other waiting forever."""
+    result = run_worker("fail_worker", "bad-args", "frobnicate", timeout=60)
+    after = seconds_after_failure(result)
+    assert result.returncode != 0
+    assert "invalid choice: 'frobnicate'" in result.stderr
+    assert after < LIMIT, after
+
+
 def test_bad_value_in_one_ranks_share_stops_the_job(tmp_path):
     n = 64
     rng = np.random.default_rng(2)
