@@ -81,17 +81,25 @@ def check_snapshot(data, source, box=None, need_gas_energy=True, init_gas_temp=0
         if ids is not None:
             all_ids.append(np.asarray(ids, dtype=np.uint64))
     if all_ids:
-        ids = np.concatenate(all_ids)
-        if len(ids):
-            sorted_ids = np.sort(ids)
-            dup = sorted_ids[1:] == sorted_ids[:-1]
-            if dup.any():
-                errors.append(f"{source}: dataset ParticleIDs has {int(dup.sum())} duplicate IDs "
-                              f"(first: {int(sorted_ids[1:][dup][0])}); IDs must be unique over all types")
+        count, first = duplicate_ids(np.concatenate(all_ids))
+        if count:
+            errors.append(duplicate_ids_message(source, count, first))
     if data.header.get("Flag_Entropy_ICs", 0):
         errors.append(f"{source}: Header Flag_Entropy_ICs is set (InternalEnergy holds entropy); gadgetpy reads "
                       "internal energies only")
     return errors, notes
+
+
+def duplicate_ids(ids):
+    """(number of repeated IDs, the smallest of them or None) of an array of IDs."""
+    sorted_ids = np.sort(np.asarray(ids, dtype=np.uint64))
+    dup = sorted_ids[1:] == sorted_ids[:-1]
+    return int(dup.sum()), (int(sorted_ids[1:][dup][0]) if dup.any() else None)
+
+
+def duplicate_ids_message(source, count, first):
+    return (f"{source}: dataset ParticleIDs has {count} duplicate IDs (first: {first}); IDs must be unique over "
+            "all types")
 
 
 def load_particles(data, source, box=None, units=None, gamma=5.0 / 3.0, init_gas_temp=0.0, min_gas_temp=0.0):

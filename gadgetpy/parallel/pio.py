@@ -1,6 +1,7 @@
 """Parallel I/O: initial conditions read in shares, snapshots written by groups of ranks.
 
     read_share(comm, path, expected_format=None, what="InitCondFile") -> SnapshotData
+    check_unique_ids(comm, data_local, source)   duplicate IDs across the ranks' shares
     write_snapshot(comm, data_local, path, nfiles, max_concurrent=None) -> [file names]
     share_range(n, rank, size) -> (lo, hi)
 
@@ -77,6 +78,27 @@ def read_share(comm, path, expected_format=None, what="InitCondFile"):
     totals = fileset.totals()
     ranges = {t: share_range(int(totals[t]), comm.rank, comm.size) for t in range(NTYPES) if totals[t] > 0}
     return fileset.read(ranges)
+
+
+def check_unique_ids(comm, data, source):
+    """InputFileError on every rank if an ID occurs twice in the union of the ranks' particles
+    (``ics.check_snapshot`` sees one rank's share only). Each ID goes to rank ID mod size, so
+    the cost is one all-to-all of 8 bytes per particle; the message is check_snapshot's."""
+    from gadgetpy.errors import InputFileError
+    from gadgetpy.io.ics import duplicate_ids, duplicate_ids_message
+
+    ids = [np.asarray(sets["ParticleIDs"], dtype=np.uint64) for sets in data.particles.values()
+           if "ParticleIDs" in sets]
+    ids = np.concatenate(ids) if ids else np.zeros(0, dtype=np.uint64)
+    if comm.size > 1:
+        owner = (ids % np.uint64(comm.size)).astype(np.int64)
+        order = np.argsort(owner, kind="stable")
+        ids = comm.alltoallv(ids[order], np.bincount(owner, minlength=comm.size))
+    count, first = duplicate_ids(ids)
+    count = comm.sum(count)
+    firsts = [f for f in comm.allgather(first) if f is not None]
+    if count:
+        raise InputFileError(duplicate_ids_message(source, count, min(firsts)))
 
 
 # ------------------------------------------------------------------------------------ writing

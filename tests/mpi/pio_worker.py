@@ -3,6 +3,7 @@
     pio_worker.py read IC OUTDIR       each rank saves its share to OUTDIR/share.<rank>.npz, after
                                        checking that header, parameters and config equal the
                                        whole-file reader's
+    pio_worker.py ids IC               check_unique_ids of the shares; prints what it raised
     pio_worker.py write IC BASE NFILES MAXCONCURRENT [mixed|fail]
                                        read shares of IC, write them as a snapshot; 'mixed' makes
                                        the ranks' dtypes and MassTable choices differ first;
@@ -34,6 +35,13 @@ def main(argv):
         same_header(share, formats.read_file(ic))
         np.savez(f"{argv[2]}/share.{comm.rank}.npz",
                  **{f"{t}/{name}": array for t, sets in share.particles.items() for name, array in sets.items()})
+        return 0
+    if mode == "ids":
+        try:
+            pio.check_unique_ids(comm, share, ic)
+            print(f"rank {comm.rank}: unique", flush=True)
+        except Exception as err:
+            print(f"rank {comm.rank} raised {type(err).__name__}: {err}", flush=True)
         return 0
     base, nfiles, concurrent = argv[2], int(argv[3]), int(argv[4])
     if len(argv) > 5 and argv[5] == "mixed":

@@ -248,3 +248,24 @@ def test_yt_and_pynbody_read_a_snapshot_written_by_two_ranks(tmp_path):
     mine = np.argsort(got_ids)
     np.testing.assert_array_equal(got_ids[mine], ids[order])
     np.testing.assert_allclose(got_pos[mine], pos[order], rtol=1e-6)
+
+
+def test_duplicate_ids_across_the_shares_of_two_ranks(tmp_path):
+    from gadgetpy.errors import InputFileError
+    from gadgetpy.io.ics import check_snapshot
+
+    ics = write_ics(tmp_path, 3, 1)
+    result = run_worker("pio_worker", "ids", ics, timeout=60)
+    assert sorted(result.stdout.split("\n"))[1:] == ["rank 0: unique", "rank 1: unique"], result.stdout
+    data = sample()
+    data.particles[1]["ParticleIDs"][-1] = data.particles[0]["ParticleIDs"][0]  # rank 1's DM, rank 0's gas
+    data.particles[5]["ParticleIDs"][0] = data.particles[0]["ParticleIDs"][1]
+    formats.write_file(data, ics)
+    expected = check_snapshot(formats.read_file(ics), ics)[0][0]  # the one-rank message
+    assert "2 duplicate IDs" in expected
+    result = run_worker("pio_worker", "ids", ics, timeout=60)
+    for rank in range(2):
+        assert f"rank {rank} raised InputFileError: {expected}" in result.stdout, result.stdout
+    with pytest.raises(InputFileError) as err:
+        pio.check_unique_ids(SerialComm(), formats.read_file(ics), ics)
+    assert str(err.value) == expected
