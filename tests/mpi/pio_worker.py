@@ -4,11 +4,12 @@
                                        checking that header, parameters and config equal the
                                        whole-file reader's
     pio_worker.py ids IC               check_unique_ids of the shares; prints what it raised
-    pio_worker.py write IC BASE NFILES MAXCONCURRENT [mixed|fail]
+    pio_worker.py write IC BASE NFILES MAXCONCURRENT [mixed|fail|times]
                                        read shares of IC, write them as a snapshot; 'mixed' makes
                                        the ranks' dtypes and MassTable choices differ first;
                                        'fail': rank 1's file write fails half-way (a full disk),
-                                       and each rank prints what write_snapshot raised
+                                       and each rank prints what write_snapshot raised;
+                                       'times': the root prints when each file was being written
 """
 import sys
 
@@ -54,9 +55,33 @@ def main(argv):
             share.header["MassTable"][4] = share.particles[4].pop("Masses")[0]
     if len(argv) > 5 and argv[5] == "fail":
         return write_failing_on_rank_1(comm, share, base, nfiles, concurrent)
+    if len(argv) > 5 and argv[5] == "times":
+        return write_timed(comm, share, base, nfiles, concurrent)
     written = pio.write_snapshot(comm, share, base, nfiles, max_concurrent=concurrent)
     if comm.is_root:
         print("\n".join(written))
+    return 0
+
+
+def write_timed(comm, share, base, nfiles, concurrent):
+    import json
+    import time
+
+    from gadgetpy.io import gadget_hdf5
+
+    real, spans = gadget_hdf5.write_file, []
+
+    def timed(tmp, *args):
+        start = time.time()
+        real(tmp, *args)
+        time.sleep(0.2)  # make any overlap of two files' writing plain to see
+        spans.append((tmp, start, time.time()))
+
+    gadget_hdf5.write_file = timed
+    pio.write_snapshot(comm, share, base, nfiles, max_concurrent=concurrent)
+    everyone = comm.allgather(spans)
+    if comm.is_root:
+        print(json.dumps([span for spans in everyone for span in spans]))
     return 0
 
 

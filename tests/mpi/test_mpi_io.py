@@ -269,3 +269,20 @@ def test_duplicate_ids_across_the_shares_of_two_ranks(tmp_path):
     with pytest.raises(InputFileError) as err:
         pio.check_unique_ids(SerialComm(), formats.read_file(ics), ics)
     assert str(err.value) == expected
+
+
+@pytest.mark.parametrize("concurrent", [1, 0])
+def test_max_files_with_concurrent_io(tmp_path, concurrent):
+    """MaxFilesWithConcurrentIO 1: the two ranks' files are written one after the other."""
+    import json
+
+    ics = write_ics(tmp_path, 3, 1)
+    result = run_worker("pio_worker", "write", ics, tmp_path / "snap_004", 2, concurrent, "times", timeout=120)
+    assert result.returncode == 0, result.stderr
+    spans = sorted(json.loads(result.stdout.strip().splitlines()[-1]), key=lambda s: s[1])
+    assert sorted(os.path.basename(s[0]).split(".tmp-")[0] for s in spans) == ["snap_004.0.hdf5", "snap_004.1.hdf5"]
+    overlap = spans[0][2] - spans[1][1]
+    if concurrent == 1:
+        assert overlap < 0, spans
+    else:
+        assert overlap > 0, spans  # both files at once (each write is held open 0.2 s)
