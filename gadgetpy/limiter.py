@@ -45,11 +45,14 @@ def _cell_stats(h, active, start):
 
 
 @njit(cache=True, parallel=True)
-def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, ay, az, ah, astep, hall, hact, reach):
+def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, ay, az, ah, astep, hall, hact, reach,
+                         step, factor):
     """For each particle (sorted order): the smallest step of an active particle j with
     r_ij < max(h_i, h_j) (NO_STEP when there is none). The active particles come as compact
     copies in cell order (``astart`` per cell, positions, h, step): the gather sees active
-    candidates only, and skips cells without any."""
+    candidates only, and skips cells without any. With ``factor`` > 0, a particle whose own
+    ``step`` is at most factor x the shortest step among all candidates of its cell cannot be
+    capped, and gets NO_STEP without the distance loop (the limiter's caps are unchanged)."""
     n = x.size
     ncell = start.size - 1
     out = np.full(n, NO_STEP, dtype=np.int64)
@@ -64,7 +67,18 @@ def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, a
             bx, by, bz, bidx, _a, _b = alloc_buffers(-m)
             m = gather_cells(c, radius, hall[c], hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz,
                              bidx)
+        skip_below = -1  # a target with step <= skip_below cannot be capped
+        if factor > 0:
+            cmin = NO_STEP
+            for k in range(m):
+                cmin = min(cmin, astep[bidx[k]])
+            if cmin < NO_STEP // factor:
+                skip_below = factor * cmin
+            else:
+                skip_below = NO_STEP
         for i in range(start[c], start[c + 1]):
+            if step[i] <= skip_below:
+                continue
             xi = x[i]
             yi = y[i]
             zi = z[i]
@@ -83,9 +97,10 @@ def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, a
     return out
 
 
-def shortest_neighbour_step(pos, hsml, step, active_mask, box):
+def shortest_neighbour_step(pos, hsml, step, active_mask, box, factor=0):
     """min ti_step of the active neighbours (r < max(h_i, h_j)) of every particle, original order;
-    ``box`` None (open) or the (3,) periodic box."""
+    ``box`` None (open) or the (3,) periodic box. With ``factor`` > 0 only where it can cap the
+    particle's own step (step > factor x the minimum); NO_STEP elsewhere."""
     n = len(pos)
     if n == 0:
         return np.zeros(0, dtype=np.int64)
@@ -105,7 +120,7 @@ def shortest_neighbour_step(pos, hsml, step, active_mask, box):
     np.cumsum(np.bincount(grid.cell[sel], minlength=grid.ncell), out=astart[1:])
     res = shortest_active_step(grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y, grid.z,
                                s_h, astart, grid.x[sel], grid.y[sel], grid.z[sel], s_h[sel], s_step[sel], hall, hact,
-                               reach)
+                               reach, s_step, int(factor))
     out = np.empty(n, dtype=np.int64)
     out[order] = res
     return out
@@ -129,7 +144,7 @@ def limit_timesteps(sim, factor):
     is_active = np.zeros(ngas, dtype=bool)
     is_active[active_gas] = True
     box = None if sim.boxsize is None else np.broadcast_to(np.asarray(sim.boxsize, dtype=np.float64), (3,))
-    shortest = shortest_neighbour_step(p.pos[gas], np.asarray(hsml, dtype=np.float64), step, is_active, box)
+    shortest = shortest_neighbour_step(p.pos[gas], np.asarray(hsml, dtype=np.float64), step, is_active, box, factor)
     cap = np.where(shortest < NO_STEP, shortest * factor, NO_STEP)
     too_long = step > cap
     if not too_long.any():

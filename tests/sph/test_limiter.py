@@ -34,6 +34,15 @@ def test_shortest_active_neighbour_step_matches_brute_force(box, clustered):
     want = brute_shortest(pos, h, step, active, box)
     np.testing.assert_array_equal(got, want)
     assert (got < NO_STEP).sum() > n // 4  # the test exercises real neighbours
+    # the pruned pass (the limiter's: no distance loop for particles that no cap can reach)
+    # gives the same minimum wherever it caps a step, and NO_STEP only where nothing is capped
+    factor = 4
+    pruned = shortest_neighbour_step(pos, h, step, active, box, factor)
+    capped = step > np.where(want < NO_STEP, want * factor, NO_STEP)
+    assert capped.sum() > n // 10
+    np.testing.assert_array_equal(pruned[capped], want[capped])
+    assert np.all((pruned == want) | (pruned == NO_STEP))
+    assert not np.any(step[pruned != want] > factor * want[pruned != want])
 
 
 def test_no_active_particle_means_no_cap():
