@@ -18,11 +18,13 @@ def metric(scene, snapshot):
             l1 = l1_errors(pos[:, 0], rho, vel[:, 0], g["Pressure"][:], t, gamma=gamma)
             return {"L1_rho": l1[0], "L1_v": l1[1], "L1_P": l1[2]}
         if scene == "sedov":
-            from gadgetpy.ic.sedov import analytic_radius, shock_front, shock_radius
+            from gadgetpy.ic.sedov import analytic_radius, shock_front, shock_radius, shock_radius_smoothed
 
             ra = analytic_radius(t)
             rp, peak = shock_radius(pos, rho)
-            return {"R_peak_err": rp / ra - 1, "R_halfjump_err": shock_front(pos, rho) / ra - 1, "peak_rho": peak,
+            spacing = len(pos) ** (-1.0 / 3.0)  # unit box
+            return {"R_peak_err": rp / ra - 1, "R_smooth_err": shock_radius_smoothed(pos, rho, spacing) / ra - 1,
+                    "R_halfjump_err": shock_front(pos, rho) / ra - 1, "peak_rho": peak,
                     "u_min": float(g["InternalEnergy"][:].min())}
         if scene == "gresho":
             from gadgetpy.ic.gresho import l1_vphi

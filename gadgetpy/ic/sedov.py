@@ -85,3 +85,27 @@ def shock_front(pos, rho, rho0=1.0, center=(0.5, 0.5, 0.5), box=1.0, nbins=100, 
             t = (mean[j] - half) / (mean[j] - mean[j + 1])
             return float(mid[j] + t * (mid[j + 1] - mid[j]))
     return float(mid[-1])
+
+
+def shock_radius_smoothed(pos, rho, spacing, center=(0.5, 0.5, 0.5), box=1.0, rmin=0.05, rmax=None, npoints=1001):
+    """Radius of the maximum of the Gaussian-smoothed radial density profile
+    rho(R) = sum_i rho_i K(r_i - R) / sum_i K(r_i - R), K of width sigma = spacing / 2 (half the
+    mean particle spacing), on ``npoints`` radii in [rmin, rmax]: the peak of shock_radius without
+    the bins, whose edges alias with the shells of a lattice (the binned peak moves by a bin
+    width, 1.1% of R at 100 bins, when the bin count changes)."""
+    d = pos - np.asarray(center)
+    d -= box * np.round(d / box)
+    r = np.linalg.norm(d, axis=1)
+    rmax = 0.5 * box if rmax is None else rmax
+    sigma = 0.5 * spacing
+    keep = (r > rmin - 5 * sigma) & (r < rmax + 5 * sigma)
+    r, w_rho = r[keep], rho[keep]
+    order = np.argsort(r)
+    r, w_rho = r[order], w_rho[order]
+    grid = np.linspace(rmin, rmax, npoints)
+    prof = np.empty(npoints)
+    for k, big_r in enumerate(grid):
+        lo, hi = np.searchsorted(r, (big_r - 5 * sigma, big_r + 5 * sigma))
+        w = np.exp(-0.5 * ((r[lo:hi] - big_r) / sigma) ** 2)
+        prof[k] = (w * w_rho[lo:hi]).sum() / max(w.sum(), 1e-300)
+    return float(grid[int(np.argmax(prof))])
