@@ -109,18 +109,18 @@ def test_file_groups_hold_every_row_once(ranks, nfiles):
 
 
 # ------------------------------------------------------------------------------- 2 ranks
-@pytest.mark.parametrize("fmt", [3, 2])
-@pytest.mark.parametrize("nfiles", [1, 2, 3])
-def test_read_share_on_two_ranks_covers_every_particle_once(tmp_path, fmt, nfiles):
+@pytest.mark.parametrize("fmt, nfiles, ranks", [(3, 1, 2), (3, 2, 2), (3, 3, 2), (2, 1, 2), (2, 2, 2), (2, 3, 2),
+                                                (1, 3, 2), (3, 2, 3), (2, 2, 3)])
+def test_read_share_covers_every_particle_once(tmp_path, fmt, nfiles, ranks):
     path = write_ics(tmp_path, fmt, nfiles)
-    result = run_worker("pio_worker", "read", path, tmp_path, timeout=120)
+    result = run_worker("pio_worker", "read", path, tmp_path, n=ranks, timeout=120)
     assert result.returncode == 0, result.stderr
     whole = formats.read_file(path)
-    shares = [np.load(tmp_path / f"share.{r}.npz") for r in range(2)]
+    shares = [np.load(tmp_path / f"share.{r}.npz") for r in range(ranks)]
     for t, sets in whole.particles.items():
         n = len(sets["ParticleIDs"])
         sizes = [len(s[f"{t}/ParticleIDs"]) for s in shares]
-        assert sizes == [n // 2, n - n // 2]  # contiguous halves: rank 0 gets the smaller one
+        assert sizes == [n * (r + 1) // ranks - n * r // ranks for r in range(ranks)]  # contiguous parts
         for name, array in sets.items():
             joined = np.concatenate([s[f"{t}/{name}"] for s in shares])
             assert joined.dtype == array.dtype and joined.tobytes() == array.tobytes(), (t, name)
