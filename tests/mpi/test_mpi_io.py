@@ -286,3 +286,19 @@ def test_max_files_with_concurrent_io(tmp_path, concurrent):
         assert overlap < 0, spans
     else:
         assert overlap > 0, spans  # both files at once (each write is held open 0.2 s)
+
+
+def test_three_ranks_onto_two_files(tmp_path):
+    """Ranks 0 and 1 share file 0 (rank 0 gathers), rank 2 writes file 1."""
+    ics = write_ics(tmp_path, 3, 1)
+    base = str(tmp_path / "snap_005")
+    result = run_worker("pio_worker", "write", ics, base, 2, 0, n=3, timeout=120)
+    assert result.returncode == 0, result.stderr
+    ref = sample()
+    back = formats.read_file(base)
+    for t, sets in ref.particles.items():
+        for name, array in by_id(sets).items():
+            assert by_id(back.particles[t])[name].tobytes() == array.tobytes(), (t, name)
+    with h5py.File(f"{base}.1.hdf5", "r") as f:
+        third = [n - n * 2 // 3 for n in (1001, 1500, 0, 0, 7, 1)]
+        np.testing.assert_array_equal(f["Header"].attrs["NumPart_ThisFile"], third)
