@@ -1,6 +1,7 @@
 """Evrard collapse: energy curves (total, kinetic, thermal, potential) from energy.txt of a run
 of params/evrard.yml, the total-energy error against E0 = -0.617, the time of the thermal peak,
-and the wall time.
+the wall time, and the radial profiles (density, radial velocity, entropy) of the snapshot at
+t = 0.8 against the 1D spherical reference (gadgetpy.ic.evrard.reference_profiles, 4000 shells).
 
     python scripts/evrard_check.py OUTPUT_DIR
     python scripts/evrard_check.py --run [--n 10000] [--tmax 3]
@@ -29,6 +30,32 @@ def report(outdir, wall=None):
     print(f"thermal energy peaks at t = {t[np.argmax(th)]:.3f} with {th.max():.4f} (literature: t ~ 1.1-1.2)")
     if wall is not None:
         print(f"wall {wall:.1f} s")
+    profiles(outdir)
+
+
+def profiles(outdir, t_ref=0.8):
+    import glob
+
+    import h5py
+
+    from gadgetpy.ic.evrard import profile_errors, reference_profiles
+
+    for snap in sorted(glob.glob(os.path.join(outdir, "snapshot_*.hdf5"))):
+        with h5py.File(snap, "r") as f:
+            if abs(float(f["Header"].attrs["Time"]) - t_ref) > 1e-6:
+                continue
+            g = f["PartType0"]
+            ref = reference_profiles(t_ref, nshell=4000)
+            err, tab = profile_errors(g["Coordinates"][:], g["Velocities"][:], g["Density"][:], g["Pressure"][:],
+                                      t_ref, ref)
+        print(f"\nprofiles at t = {t_ref} ({os.path.basename(snap)}) against the 1D reference (4000 shells):")
+        print("r_lo    r_hi    n      rho     rho_ref  v_r      v_ref    A        A_ref")
+        for row in tab:
+            print(f"{row[0]:.4f}  {row[1]:.4f}  {int(row[2]):5d}  " + "  ".join(f"{v:7.4g}" for v in row[3:]))
+        print("errors: " + ", ".join(f"{k} {v:.4g}" for k, v in err.items()))
+        return err
+    print(f"(no snapshot at t = {t_ref}: no profile comparison)")
+    return None
 
 
 def main():

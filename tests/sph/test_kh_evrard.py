@@ -24,11 +24,8 @@ def test_kh_linear_growth_rate_tends_to_the_sharp_interface_value():
     assert abs(kh.linear_growth_rate() - 3.0265) < 1e-3
 
 
-def test_evrard_infall_conserves_energy(tmp_path):
-    """2000 particles to t = 0.3 (a quarter of the free-fall time, before the bounce): gravity
-    (relative criterion 0.005) plus SPH, hierarchical steps. Measured |dE / E0| = 6e-6 at
-    t = 0.2; bound 1e-4 (the tree's force error does not enter the energy at first order: the
-    opening criterion is applied the same way every step)."""
+def _run_evrard(tmp_path, n, tmax):
+    """params/evrard.yml with n particles to tmax (one snapshot there); returns energy.txt."""
     import yaml
 
     from gadgetpy.simulation import Simulation
@@ -36,11 +33,70 @@ def test_evrard_infall_conserves_energy(tmp_path):
     with open(os.path.join(ROOT, "params", "evrard.yml")) as f:
         params = yaml.safe_load(f)
     params.update({"InitCondFile": str(tmp_path / "ics.hdf5"), "OutputDir": str(tmp_path / "out"),
-                   "InitCondGenerator": "evrard --n 2000", "TimeMax": 0.3, "TimeBetSnapshot": 0.3})
+                   "InitCondGenerator": f"evrard --n {n}", "TimeMax": tmax, "TimeBetSnapshot": tmax})
     with open(tmp_path / "p.yml", "w") as f:
         yaml.safe_dump(params, f)
     Simulation.from_file(str(tmp_path / "p.yml"), progress=False).run()
-    e = np.loadtxt(tmp_path / "out" / "energy.txt")
+    return np.loadtxt(tmp_path / "out" / "energy.txt")
+
+
+def test_evrard_infall_conserves_energy(tmp_path):
+    """2000 particles to t = 0.3 (a quarter of the free-fall time, before the bounce): gravity
+    (relative criterion 0.005) plus SPH, hierarchical steps. Measured |dE / E0| = 6e-6 at
+    t = 0.2; bound 1e-4 (the tree's force error does not enter the energy at first order: the
+    opening criterion is applied the same way every step)."""
+    e = _run_evrard(tmp_path, 2000, 0.3)
     assert abs(e[0, 1] - (-0.617)) < 0.02  # W0 of the discrete sphere (softened) near -2/3
     assert np.abs(e[:, 1] / e[0, 1] - 1).max() < 1e-4
     assert e[-1, 2] > 0.01  # it is falling
+
+
+def test_evrard_reference_conserves_energy_and_converges():
+    """The 1D spherical Lagrangian reference (gadgetpy.ic.evrard.reference_profiles): E0 =
+    -2/3 + 0.05 exactly; total energy conserved to 5e-4 up to t = 0.8 (measured 2.3e-4 / 2.8e-4 /
+    3.0e-4 with 1000 / 2000 / 4000 shells); profiles converged (1000 against 2000 shells, away from
+    the shock at r = 0.137: measured at most 0.97% in rho (at r = 0.03), 0.38% in v, 0.12% in A;
+    bounds 1.5 times those; 2000 against 4000: below 0.5%), and the energy extrema
+    of the bounce where another 1D code puts them (E_kin max 0.450 at t = 0.88, E_th max 1.758 at
+    t = 1.07: measured 0.4496 at 0.878, 1.757 at 1.068 with 2000 shells)."""
+    from gadgetpy.ic.evrard import reference_profiles
+
+    lo = reference_profiles(0.8, 1000)
+    hi = reference_profiles(0.8, 2000)
+    for ref in (lo, hi):
+        e = ref["log"][:, 1:].sum(1)
+        assert abs(e[0] - (-2.0 / 3.0 + 0.05)) < 1e-3  # the discrete W of equal-width shells
+        assert np.abs(e / e[0] - 1).max() < 5e-4
+    rr = np.exp(np.linspace(np.log(0.03), np.log(0.9), 12))
+    rr = rr[np.abs(rr - 0.137) > 0.02]
+    for key, tol in (("rho", 0.015), ("v", 0.006), ("A", 0.002)):
+        a = np.interp(rr, lo["r"], lo[key])
+        b = np.interp(rr, hi["r"], hi[key])
+        assert np.abs(a / b - 1).max() < tol
+
+
+def test_evrard_profiles_at_t08_against_the_1d_reference(tmp_path):
+    """3000 particles (glass sphere), gravity + SPH to t = 0.8, radial profiles in 12 log bins
+    0.05 < r < 0.8 against the 1D reference. Measured with N = 3000 / 10000 / 30000 particles
+    (scripts/evrard_check.py; docs/benchmarks.md): L1(ln rho) 0.397 / 0.276 / 0.174, L1(v_r)
+    0.279 / 0.207 / 0.148, L1(ln A) 0.346 / 0.267 / 0.207, shock 0.188 / 0.171 / 0.159 (reference
+    0.137): converging at about N^-0.25 to N^-0.4 (h^0.75 to h^1.2). What is left: the shock
+    smeared over h ~ 0.05-0.1 and ahead
+    of the reference, and entropy raised by the artificial viscosity in the converging infall
+    (+20% by t = 0.4, before any shock; the initial A matches the analytic one to 0.5%). Bounds:
+    the N = 3000 figures + 10% (a regression guard at the resolution a test can afford); energy
+    conserved to 5e-4 (measured 2.8e-4; 3.1e-4 and 5.0e-4 at N = 1e4 and 3e4)."""
+    import h5py
+
+    from gadgetpy.ic.evrard import profile_errors, reference_profiles
+
+    e = _run_evrard(tmp_path, 3000, 0.8)
+    assert np.abs(e[:, 1] / e[0, 1] - 1).max() < 5e-4
+    with h5py.File(tmp_path / "out" / "snapshot_001.hdf5") as f:
+        g = f["PartType0"]
+        assert abs(f["Header"].attrs["Time"] - 0.8) < 1e-12
+        err, tab = profile_errors(g["Coordinates"][:], g["Velocities"][:], g["Density"][:], g["Pressure"][:], 0.8,
+                                  reference_profiles(0.8, 2000))
+    assert err["L1_lnrho"] < 0.397 * 1.1 and err["L1_v"] < 0.279 * 1.1 and err["L1_lnA"] < 0.346 * 1.1
+    assert err["r_shock_ref"] < err["r_shock"] < 0.188 * 1.1
+    assert abs(err["r_shock_ref"] - 0.137) < 0.005
