@@ -1,6 +1,7 @@
 """Kelvin-Helmholtz (McNally et al. 2012): mode amplitude M(t) from the snapshots of a run of
-params/kelvin_helmholtz.yml, its growth rate fitted over the linear phase, against the linear
-growth rate of the profile (gadgetpy.ic.kelvin_helmholtz.linear_growth_rate).
+params/kelvin_helmholtz.yml next to M(t) of the linear initial-value problem of the same seed
+(gadgetpy.ic.kelvin_helmholtz.linear_mode_amplitude), and the growth rates fitted over the linear
+phase, against the linear growth rate of the profile (linear_growth_rate).
 
     python scripts/kh_check.py OUTPUT_DIR [--fit 0.3 0.9]
     python scripts/kh_check.py --run [--n 64] [--pe 0|1] [--tmax 1.5] [--fit 0.3 0.9]
@@ -35,7 +36,7 @@ def run(n, pe, tmax, workdir):
 
 
 def main():
-    from gadgetpy.ic.kelvin_helmholtz import growth_rate_fit, linear_growth_rate
+    from gadgetpy.ic.kelvin_helmholtz import growth_rate_fit, linear_growth_rate, linear_mode_amplitude
 
     from sph_metrics import scene_parser
 
@@ -52,12 +53,16 @@ def main():
     else:
         outdir = args.outdir
     ts, ms = amplitudes(outdir)
-    for t, m in zip(ts, ms):
-        print(f"t {t:.3f}  M {m:.5e}")
+    lin = linear_mode_amplitude(ts)
+    print("t      M (run)      M (linear IVP)  ratio")
+    for t, m, ml in zip(ts, ms, lin):
+        print(f"{t:.3f}  {m:.5e}  {ml:.5e}     {m / ml:.3f}")
     sigma = growth_rate_fit(ts, ms, *args.fit)
+    sigma_lin = growth_rate_fit(ts, lin, *args.fit)
     ref = linear_growth_rate()
-    print(f"growth rate fitted over {args.fit[0]} <= t <= {args.fit[1]}: {sigma:.4f}; linear theory "
-          f"(incompressible): {ref:.4f}; ratio {sigma / ref:.3f}")
+    print(f"growth rate fitted over {args.fit[0]} <= t <= {args.fit[1]}: {sigma:.4f}; the linear IVP's M(t) fitted the "
+          f"same way: {sigma_lin:.4f} (ratio {sigma / sigma_lin:.3f}); eigenvalue (incompressible): {ref:.4f}; ratio "
+          f"{sigma / ref:.3f}")
     sys.stdout.flush()
 
 

@@ -104,6 +104,47 @@ def linear_growth_rate(k=K_MODE, ny=400, layer=L_LAYER):
     return k * best
 
 
+def linear_mode_amplitude(times, ny=200, layer=L_LAYER, k=K_MODE, nx=64):
+    """McNally's mode amplitude M(t) (``mode_amplitude``, uniform weights on an nx x ny grid) of
+    the linear, incompressible, inviscid initial-value problem of the seeded flow: the stream
+    function psi = phi(y, t) e^(ikx) of the eigenproblem above evolves as B dphi/dt = -ik A phi
+    (c -> i d/dt / k), here phi(t) = expm(-ik B^-1 A t) phi(0) on the periodic grid, from McNally's
+    seed v_y = 0.01 sin(kx), uniform in y (phi(0) = 0.01 / k, v_x' = 0). The seed is not the
+    growing eigenmode: M first dips (0.0090 at t = 0.3) and grows at sigma only later (the slope of
+    ln M fitted to samples every 0.05 over 0.3-0.9 is 2.94, over 1.3-1.5 3.03, sigma = 3.03). What a converged code should
+    follow while M is small (M = 0.065 at t = 1; the real flow saturates beyond); ny = 200 and
+    400 agree to 0.3% at t = 1.5."""
+    import scipy.linalg as sla
+
+    y = np.arange(ny) / ny
+    dy = 1.0 / ny
+    rho = density(y, layer)
+    U = velocity_x(y, layer)
+    eye = np.eye(ny)
+    up = np.roll(eye, 1, axis=1)  # periodic shift, the dense twin of linear_growth_rate's
+    d1 = (up - up.T) / (2 * dy)
+    d2 = (up + up.T - 2 * eye) / dy**2
+    B = np.diag(rho) @ d2 + np.diag(d1 @ rho) @ d1 - k * k * np.diag(rho)
+    A = np.diag(U) @ B - np.diag(d1 @ (rho * (d1 @ U)))
+    op = -1j * k * np.linalg.solve(B, A)
+    phi = np.full(ny, AMP / k, dtype=complex)
+    x = (np.arange(nx) + 0.5) / nx
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    w = np.exp(-k * np.where(Y < 0.5, np.abs(Y - 0.25), np.abs(0.75 - Y)))
+    out = []
+    t_prev = 0.0
+    props = {}
+    for t in np.asarray(times, dtype=np.float64):
+        dt = round(float(t - t_prev), 12)
+        if dt not in props:
+            props[dt] = sla.expm(op * dt)
+        phi = props[dt] @ phi
+        t_prev = t
+        vy = np.real(-1j * k * phi[None, :] * np.exp(1j * k * X))
+        out.append(2.0 * math.hypot((vy * np.sin(k * X) * w).sum() / w.sum(), (vy * np.cos(k * X) * w).sum() / w.sum()))
+    return np.array(out)
+
+
 def mode_amplitude(pos, vel, mass, rho):
     """McNally et al. (2012) eq. 12-15: the amplitude of the k = 4 pi mode of v_y near the two
     interfaces, weighted by exp(-4 pi |y - y_interface|) and the particle volumes."""

@@ -100,3 +100,16 @@ def test_evrard_profiles_at_t08_against_the_1d_reference(tmp_path):
     assert err["L1_lnrho"] < 0.397 * 1.1 and err["L1_v"] < 0.279 * 1.1 and err["L1_lnA"] < 0.346 * 1.1
     assert err["r_shock_ref"] < err["r_shock"] < 0.188 * 1.1
     assert abs(err["r_shock_ref"] - 0.137) < 0.005
+
+
+def test_kh_linear_initial_value_problem():
+    """McNally's seed evolved by the linear incompressible equations (linear_mode_amplitude):
+    M(0) = 0.01 (the seed 0.01 sin(4 pi x) has mode amplitude 2 x 0.01 / 2), and once the
+    growing eigenmode dominates ln M grows at the eigenvalue's rate (3.0265; measured slope over
+    1.3-1.5: 3.033, 0.2%; bound 1%); before that the non-modal part makes M dip (0.0090 at
+    t = 0.3), which is why a fit over 0.3-0.9 gives 2.94 even in linear theory."""
+    ts = np.arange(0.0, 1.5001, 0.05)
+    m = kh.linear_mode_amplitude(ts)
+    assert abs(m[0] - 0.01) < 1e-12
+    assert abs(np.log(m[-1] / m[-5]) / 0.2 / 3.0265 - 1) < 0.01
+    assert m[6] < 0.0095 and abs(kh.growth_rate_fit(ts, m, 0.3, 0.9) - 2.94) < 0.02
