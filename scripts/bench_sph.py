@@ -28,9 +28,18 @@ CASES = [  # (label, scene yml, metric scene, overrides)
     ("Sod n=24, 96 neighbours", "sod.yml", "sod", {"DesNumNgb": 96}),
     ("Sod n=24, TIMEDEP_ART_VISC", "sod.yml", "sod", {"TIMEDEP_ART_VISC": True}),
     ("Sod n=24, pressure-entropy", "sod.yml", "sod", {"PRESSURE_ENTROPY_SPH": True}),
-    ("Sedov 16^3", "sedov.yml", "sedov", {"InitCondGenerator": "sedov --n 16 --ninject 4"}),
-    ("Sedov 24^3", "sedov.yml", "sedov", {"InitCondGenerator": "sedov --n 24 --ninject 14"}),
+    ("Sod n=12 (3888), gamma 5/3", "sod.yml", "sod", {"InitCondGenerator": "sod --n 12 --gamma 1.6666666666666667",
+                                                     "GAMMA": 5.0 / 3.0}),
+    ("Sod n=16 (9216), gamma 5/3", "sod.yml", "sod", {"InitCondGenerator": "sod --n 16 --gamma 1.6666666666666667",
+                                                     "GAMMA": 5.0 / 3.0}),
+    ("Sod n=24 (31104), gamma 5/3", "sod.yml", "sod", {"InitCondGenerator": "sod --n 24 --gamma 1.6666666666666667",
+                                                      "GAMMA": 5.0 / 3.0}),
+    # Sedov: E in the 32 particles nearest the centre at every resolution (two complete lattice
+    # shells, 8 + 24: a count that cuts a shell would inject an anisotropic blast)
+    ("Sedov 24^3", "sedov.yml", "sedov", {"InitCondGenerator": "sedov --n 24 --ninject 32"}),
     ("Sedov 32^3", "sedov.yml", "sedov", {}),
+    ("Sedov 32^3, MaxSizeTimestep 0.001", "sedov.yml", "sedov", {"MaxSizeTimestep": 0.001}),
+    ("Sedov 48^3", "sedov.yml", "sedov", {"InitCondGenerator": "sedov --n 48 --ninject 32"}),
     ("Gresho 16x16x2", "gresho.yml", "gresho", {"InitCondGenerator": "gresho --n 16 --z-bits 3"}),
     ("Gresho 32x32x4", "gresho.yml", "gresho", {}),
 ]

@@ -14,7 +14,12 @@ def metric(scene, snapshot):
         if scene == "sod":
             from gadgetpy.ic.sod import l1_errors
 
-            gamma = float(f["Parameters"].attrs.get("GAMMA", 1.4)) if "GAMMA" in f["Parameters"].attrs else 1.4
+            # GAMMA is a Config option (GADGET-4 writes those to /Config; gadgetpy does the same)
+            gamma = 1.4
+            for group in ("Config", "Parameters"):
+                if group in f and "GAMMA" in f[group].attrs:
+                    gamma = float(f[group].attrs["GAMMA"])
+                    break
             l1 = l1_errors(pos[:, 0], rho, vel[:, 0], g["Pressure"][:], t, gamma=gamma)
             return {"L1_rho": l1[0], "L1_v": l1[1], "L1_P": l1[2]}
         if scene == "sedov":
