@@ -1,7 +1,9 @@
 """SPH accuracy against cost: runs scenes (each in a subprocess with NUMBA_NUM_THREADS set),
 prints a markdown table of the error metric, the wall seconds of the SPH module and of the
-whole run, particle-updates (sum of active gas over steps), us per update, and neighbour
-interactions per second. Compile time is measured apart (a first run with an empty cache dir).
+whole run, the CPU seconds of the whole run (process time: on one thread it counts the time the
+run had the core, which a shared machine's load inflates much less than the wall time),
+particle-updates (sum of active gas over steps), us per update, and neighbour interactions per
+second. Compile time is measured apart (a first run with an empty cache dir).
 
     python scripts/bench_sph.py [--threads 1 2] [--repeats 3] [--cases 0 2 ...] [--plot PNG]
 """
@@ -49,13 +51,14 @@ PLOT_METRIC = {"sod": "L1_rho", "sedov": "R_peak_err", "gresho": "L1_vphi"}
 RUNNER = """
 import json, sys, time
 t0 = time.time()
+c0 = time.process_time()
 from gadgetpy.simulation import Simulation
 sim = Simulation.from_file(sys.argv[1], progress=False)
 sim.run()
 sph = [v for k, v in sim.timings.items() if k.startswith("SPH")][0]
 mod = [m for m in sim.modules if m.name.startswith("SPH")][0]
-print(json.dumps({"wall": time.time() - t0, "sph": sph, "updates": mod.stats["updates"],
-                  "interactions": mod.stats["interactions"], "steps": sim.step}))
+print(json.dumps({"wall": time.time() - t0, "cpu": time.process_time() - c0, "sph": sph,
+                  "updates": mod.stats["updates"], "interactions": mod.stats["interactions"], "steps": sim.step}))
 """
 
 
@@ -90,7 +93,7 @@ def median_run(yml, over, th, repeats):
             m = metric(yml.split(".")[0], snap)
         runs.append(res)
     med = dict(runs[-1])
-    for k in ("wall", "sph"):
+    for k in ("wall", "sph", "cpu"):
         med[k] = float(np.median([r[k] for r in runs]))
     return med, m
 
@@ -144,9 +147,10 @@ def main():
         print(f"compile (empty numba cache) {c:.1f} s: {CASES[0][0]} cold {cold:.1f} s, warm {warm:.1f} s\n")
     cases = CASES if not args.cases else [CASES[i] for i in args.cases]
     print(f"medians over {args.repeats} runs")
-    print("| case | threads | steps | updates | SPH wall [s] | run wall [s] | us/update (SPH) | us/update (run) | "
-          "interactions/s (SPH) | metric |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print(f"load average at the start: {' / '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    print("| case | threads | steps | updates | SPH wall [s] | run wall [s] | run CPU [s] | us/update (SPH) | "
+          "us/update (run) | us/update (run CPU) | interactions/s (SPH) | metric |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for label, yml, scene, over in cases:
         for th in args.threads:
@@ -155,8 +159,8 @@ def main():
             upd = res["updates"]
             ms = ", ".join(f"{k} {v:.4g}" for k, v in m.items())
             print(f"| {label} | {th} | {res['steps']} | {upd:.3g} | {res['sph']:.1f} | {res['wall']:.1f} | "
-                  f"{1e6 * res['sph'] / upd:.2f} | {1e6 * res['wall'] / upd:.2f} | "
-                  f"{res['interactions'] / res['sph']:.3g} | {ms} |", flush=True)
+                  f"{res['cpu']:.1f} | {1e6 * res['sph'] / upd:.2f} | {1e6 * res['wall'] / upd:.2f} | "
+                  f"{1e6 * res['cpu'] / upd:.2f} | {res['interactions'] / res['sph']:.3g} | {ms} |", flush=True)
     if args.plot:
         plot(rows, args.plot)
         print(f"\nplot: {args.plot}")
