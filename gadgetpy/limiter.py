@@ -25,6 +25,7 @@ from numba import njit, prange
 
 from gadgetpy.integrator import Integrator
 from gadgetpy.io.ics import wrap_positions
+from gadgetpy.parallel.comm import comm_of
 from gadgetpy.sph.neighbours import Grid, alloc_buffers, gather_cells, reach_radius
 
 NO_STEP = np.iinfo(np.int64).max
@@ -130,21 +131,38 @@ def limit_timesteps(sim, factor):
     """Apply the limiter after ``sim._assign_timesteps()``; returns the number of particles woken."""
     p = sim.particles
     hsml = getattr(p, "hsml", None)
-    if hsml is None or p.npart[0] == 0:
+    if hsml is None or comm_of(sim).sum(int(p.npart[0])) == 0:
         return 0
     gas = p.slice(0)
     ngas = int(p.npart[0])
     active = sim.active
     active_gas = active[(active >= gas.start) & (active < gas.stop)] - gas.start
-    if len(active_gas) == 0:
+    comm = comm_of(sim)
+    if comm.sum(len(active_gas)) == 0:  # (decisions that lead to collectives are global)
         return 0
     step = p.ti_step[gas]
-    if int(step.max()) <= factor * int(step[active_gas].min()):
+    longest = int(comm.max(int(step.max()) if ngas else 0))
+    shortest_active = int(comm.min(int(step[active_gas].min()) if len(active_gas) else NO_STEP))
+    if longest <= factor * shortest_active:
         return 0  # no step can exceed factor x the shortest active one: nothing to cap (exact)
     is_active = np.zeros(ngas, dtype=bool)
     is_active[active_gas] = True
     box = None if sim.boxsize is None else np.broadcast_to(np.asarray(sim.boxsize, dtype=np.float64), (3,))
-    shortest = shortest_neighbour_step(p.pos[gas], np.asarray(hsml, dtype=np.float64), step, is_active, box, factor)
+    pos, h = p.pos[gas], np.asarray(hsml, dtype=np.float64)
+    if comm.size > 1:
+        # the active gas of other ranks within max(h_i, h_j) of mine (ghosts, parallel.ghosts);
+        # a minimum over integer steps: the same on any rank count
+        from gadgetpy.parallel.ghosts import Ghosts
+
+        ghosts = Ghosts(comm, getattr(sim, "domain", None), sim.boxsize)
+        ghosts.describe(pos, np.ones(ngas, dtype=bool), h)
+        ghosts.select(pos, h)
+        gpos, gh, gstep, gact = ghosts.send(pos, h, step, is_active)
+        pos, h = np.concatenate((pos, gpos)), np.concatenate((h, gh))
+        ext_step, ext_active = np.concatenate((step, gstep)), np.concatenate((is_active, gact))
+        shortest = shortest_neighbour_step(pos, h, ext_step, ext_active, box, factor)[:ngas]
+    else:
+        shortest = shortest_neighbour_step(pos, h, step, is_active, box, factor)
     cap = np.where(shortest < NO_STEP, shortest * factor, NO_STEP)
     too_long = step > cap
     if not too_long.any():

@@ -60,3 +60,19 @@ class Module:
 
     def restore_state(self, state):
         """Take back what restart_state() returned."""
+
+    def local_arrays(self):
+        """{name: (array, "all" | "gas")}: the module's own per-particle arrays (aligned with all
+        particles or with the gas), which must travel with the particles when the domain
+        decomposition moves them between ranks (``set_local_arrays`` receives them back)."""
+        return {}
+
+    def set_local_arrays(self, sim, arrays):
+        """Take the moved arrays of ``local_arrays`` (the particles are already ``sim.particles``)."""
+        for name, array in arrays.items():
+            setattr(self, name, array)
+
+    def work(self):
+        """Cost of each particle in the last force computation (array aligned with all particles,
+        e.g. interactions), for balancing the domains; None: no estimate."""
+        return None

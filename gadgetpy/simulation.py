@@ -30,6 +30,8 @@ from gadgetpy.integrator import Integrator, hms
 from gadgetpy.io import formats, restart
 from gadgetpy.io.atomic import AtomicFiles
 from gadgetpy.io.ics import load_particles, snapshot_data, wrap_positions
+from gadgetpy.parallel.comm import launched_ranks, world
+from gadgetpy.parallel.domain import Domain
 from gadgetpy.params import loader
 from gadgetpy.timeline import TIMEBASE, Timeline, output_ticks
 from gadgetpy.units import Units
@@ -65,7 +67,7 @@ class Simulation:
         self.progress = progress
         self.max_steps = max_steps
         self.wall_start = wallclock.time()
-        self.comm = None
+        self.comm = world()
         self._check_run_parameters()
         self.units = Units.from_params(params)
         self.boxsize = self._box()
@@ -76,7 +78,7 @@ class Simulation:
         self.timeline = Timeline(params["TimeBegin"], params["TimeMax"], comoving=self.comoving)
         self.integrator = Integrator.from_params(self.timeline, params, self.units)
         self.outputs = output_ticks(self.timeline, params, self.source)
-        self.timings = {"drift": 0.0, "kick": 0.0, "timesteps": 0.0, "snapshot": 0.0, "restart": 0.0}
+        self.timings = {"drift": 0.0, "kick": 0.0, "timesteps": 0.0, "domain": 0.0, "snapshot": 0.0, "restart": 0.0}
         if restart_run:
             self._resume()
         else:
@@ -88,12 +90,11 @@ class Simulation:
 
     # ------------------------------------------------------------------------ set-up
     def _check_run_parameters(self):
-        ranks = _mpi_ranks_from_environment()
-        if ranks > 1:
-            raise UserError(f"{self.source}: started on {ranks} MPI ranks; this version of gadgetpy runs on one "
-                            "rank (domain decomposition is not in it yet), and several copies of the same run would "
-                            "overwrite each other's files")
         p = self.params
+        if launched_ranks() > 1 and self.comm.size == 1:
+            raise UserError(f"{self.source}: the MPI launcher announces {launched_ranks()} ranks but mpi4py sees one: "
+                            "mpiexec and mpi4py come from different MPI libraries (use the mpiexec of the mpich "
+                            "wheel installed with gadgetpy)")
         if p["TimeMax"] <= p["TimeBegin"]:
             raise ParameterError(f"{self.source}: TimeMax = {p['TimeMax']} must be after TimeBegin = {p['TimeBegin']}")
         if p["ComovingIntegrationOn"] and not 0 < p["TimeBegin"] < p["TimeMax"] <= 1e3:
@@ -117,8 +118,9 @@ class Simulation:
 
     def _make_modules(self):
         modules = []
+        npart = self.comm.sum(self.particles.npart.astype(np.int64))  # every rank runs the same modules
         for name, switch, target in MODULES:
-            if switch(self.params, self.particles.npart):
+            if switch(self.params, npart):
                 path, cls = target.split(":")
                 modules.append(getattr(importlib.import_module(path), cls)(self))
         return modules
@@ -138,13 +140,22 @@ class Simulation:
         p = self.params
         path = p["InitCondFile"]
         generator = p["InitCondGenerator"]
-        if generator and not _ic_exists(path):
+        comm = self.comm
+        if generator and comm.is_root and not _ic_exists(path):
             from gadgetpy.ic import make_from_command
 
             print(f"gadgetpy: making {path} with 'gadgetpy ic {generator}'", file=sys.stderr)
             make_from_command(generator, path, p["ICFormat"])
-        data = formats.read_file(path, expected_format=p["ICFormat"], what="InitCondFile")
+        comm.barrier()
+        if comm.size > 1:
+            from gadgetpy.parallel import pio
+
+            data = pio.read_share(comm, path, expected_format=p["ICFormat"], what="InitCondFile")
+        else:
+            data = formats.read_file(path, expected_format=p["ICFormat"], what="InitCondFile")
         source = path
+        if comm.size > 1:
+            pio.check_unique_ids(comm, data, source)
         particles = load_particles(data, source, box=self.boxsize, units=self.units, gamma=self.gamma,
                                    init_gas_temp=p["InitGasTemp"], min_gas_temp=p["MinGasTemp"])
         if self.comoving:
@@ -162,13 +173,16 @@ class Simulation:
             self.timings[module.name] = 0.0
         for module in self.modules:
             module.setup(self)
-        if self.particles.npart[0] > 0 and not any(getattr(m, "evolves_gas", False) for m in self.modules):
+        if self.comm.sum(int(self.particles.npart[0])) > 0 and not any(getattr(m, "evolves_gas", False)
+                                                                        for m in self.modules):
             warnings.warn(f"{self.source}: the ICs hold {int(self.particles.npart[0])} gas particles but no "
                           "hydrodynamics module is on: they move as collisionless particles with constant "
                           "InternalEnergy", stacklevel=2)
 
     def _start(self):
         self.particles, _ = self._read_ics()
+        self.domain = Domain(self.comm, self.boxsize)
+        self.particles = self.domain.decompose(self.particles)
         self.ti = 0
         self.step = 0
         self.next_output = 0
@@ -187,6 +201,7 @@ class Simulation:
     def _resume(self):
         state = restart.read_restart(self)
         self.particles = state["particles"]
+        self.domain = Domain(self.comm, self.boxsize)
         self.ti = state["ti"]
         self.step = state["step"]
         self.next_output = state["next_output"]
@@ -195,6 +210,8 @@ class Simulation:
         self._set_up_modules()
         self.active = state["active"]
         restart.restore_module_states(self, state["modules"])
+        if self.domain.root is None:  # no module kept the decomposition: make one
+            self._update_domain(full=True)
         self._write_parameter_files()
         self._open_logs(new=False)
         last = state["last_statistics_ti"]
@@ -205,6 +222,8 @@ class Simulation:
         unused_parameters.yml (keys of the file that nothing read), as SWIFT does."""
         used = self.used_parameters()
         unused = self.params.unused()
+        if not self.comm.is_root:
+            return
         header = f"written by gadgetpy {__version__} for {self.source}"
         for name, values in (("used_parameters.yml", used), ("unused_parameters.yml", unused)):
             path = os.path.join(self.output_dir, name)
@@ -225,9 +244,10 @@ class Simulation:
     def _open_logs(self, new):
         mode = "w" if new else "a"
         d = self.output_dir
-        self.energy_log = open(os.path.join(d, "energy.txt"), mode)
-        self.info_log = open(os.path.join(d, "info.txt"), mode)
-        self.timings_log = open(os.path.join(d, "timings.txt"), mode)
+        # logs from rank 0 only (the others write to nowhere, so the code reads the same)
+        names = ("energy.txt", "info.txt", "timings.txt")
+        paths = [os.path.join(d, n) for n in names] if self.comm.is_root else [os.devnull] * 3
+        self.energy_log, self.info_log, self.timings_log = (open(path, mode) for path in paths)
         self.energy_columns = None  # set at the first line, from the energies the modules report
         if new:
             self.timings_log.write("# step time dt wall_step " + " ".join(k.replace(" ", "_") for k in self.timings)
@@ -242,6 +262,9 @@ class Simulation:
         parts = {"kinetic": kinetic, "thermal": thermal}
         for module in self.modules:
             parts.update(module.energies(self))
+        names = sorted(parts)
+        totals = self.comm.sum(np.array([parts[k] for k in names], dtype=np.float64))  # the logs' sums
+        parts = dict(zip(names, (float(x) for x in totals)))
         parts["total"] = sum(parts.values())
         return parts
 
@@ -261,6 +284,32 @@ class Simulation:
         return self.time.t - self.timeline.time(self.last_statistics_ti) >= between * (1 - 1e-12)
 
     # ------------------------------------------------------------------------ physics
+    def _update_domain(self, full=False):
+        """Keep every particle on the rank that owns its cube (``parallel.domain``); the modules'
+        own per-particle arrays travel with the particles."""
+        t0 = wallclock.perf_counter()
+        old = self.particles
+        work = None
+        for module in getattr(self, "modules", []):
+            w = module.work()
+            if w is not None:
+                work = w if work is None else work + w
+        new = self.domain.decompose(old, work) if full else self.domain.update(old, work)
+        if new is not old:
+            self.particles = new
+            for module in self.modules:
+                arrays = module.local_arrays()
+                if not arrays:
+                    continue
+                names = list(arrays)
+                moved_all, moved_gas = self.domain.move_arrays(
+                    [arrays[k][0] for k in names if arrays[k][1] == "all"],
+                    [arrays[k][0] for k in names if arrays[k][1] == "gas"])
+                it_all, it_gas = iter(moved_all), iter(moved_gas)
+                module.set_local_arrays(self, {k: next(it_all) if arrays[k][1] == "all" else next(it_gas)
+                                               for k in names})
+        self.timings["domain"] += wallclock.perf_counter() - t0
+
     def _compute_forces(self):
         p = self.particles
         p.acc[self.active] = 0.0
@@ -329,7 +378,7 @@ class Simulation:
         ticks = Integrator.align(ticks, self.ti)
         step = ticks * self.timeline.interval  # in the time variable (d ln a if comoving)
         too_small = (ticks == 0) | (step < self.params["MinSizeTimestep"])
-        if too_small.any():
+        if too_small.any():  # (on the rank that has the particle; parallel.failure stops the others)
             i = int(np.flatnonzero(too_small)[0])
             j = int(active[i])
             who = self.modules[source[i]].name if source[i] >= 0 else "MaxSizeTimestep"
@@ -384,7 +433,13 @@ class Simulation:
         data = snapshot_data(p, self.header(t), parameters, config, double=self.params["OUTPUT_IN_DOUBLEPRECISION"],
                              long_ids=self.params["IDS_64BIT"])
         path = self.snapshot_path(self.snapshot_number)
-        formats.write_file(data, path, fmt=3, nfiles=self.params["NumFilesPerSnapshot"])
+        if self.comm.size > 1:
+            from gadgetpy.parallel import pio
+
+            pio.write_snapshot(self.comm, data, path, self.params["NumFilesPerSnapshot"],
+                               self.params["MaxFilesWithConcurrentIO"])
+        else:
+            formats.write_file(data, path, fmt=3, nfiles=self.params["NumFilesPerSnapshot"])
         if self.params["FOF"]:
             self._write_groups(p, parameters, config)
         self.info_log.write(f"snapshot {self.snapshot_number:03d} at time {t:.17g}: {path}\n")
@@ -392,7 +447,8 @@ class Simulation:
         self.timings["snapshot"] += wallclock.perf_counter() - t0
 
     def _limit_timesteps(self):
-        if self.params["TimestepLimiter"] and self.particles.npart[0] and hasattr(self.particles, "hsml"):
+        if self.params["TimestepLimiter"] and self.comm.sum(int(self.particles.npart[0])) and \
+                hasattr(self.particles, "hsml"):
             t0 = wallclock.perf_counter()
             from gadgetpy.limiter import limit_timesteps
 
@@ -424,6 +480,7 @@ class Simulation:
     def _next_sync_point(self):
         p = self.particles
         ti_next = int((p.ti_begin + p.ti_step).min()) if p.n else TIMEBASE
+        ti_next = int(self.comm.min(np.int64(ti_next)))
         if self.next_output < len(self.outputs):  # with no particles, outputs still happen
             ti_next = min(ti_next, int(self.outputs[self.next_output]))
         return min(ti_next, TIMEBASE)
@@ -440,7 +497,8 @@ class Simulation:
             self.last_statistics_ti = self.ti
         last_restart = wallclock.time()
         steps_this_run = 0
-        reporter = Progress(self) if self.progress else None
+        reporter = Progress(self) if self.progress and self.comm.is_root else None
+        comm = self.comm
         status = "finished"
         p = self.particles
         while self.ti < TIMEBASE:
@@ -450,8 +508,11 @@ class Simulation:
             self._drift(self.ti, ti_next)
             self.ti = ti_next
             self.time.ti = ti_next
+            self._update_domain()
+            p = self.particles
             self.active = np.flatnonzero(p.ti_begin + p.ti_step == self.ti)
-            if len(self.active):
+            nactive = int(comm.sum(len(self.active)))
+            if nactive:
                 self._compute_forces()
                 self._half_kick_to_now()
                 self._assign_timesteps()
@@ -465,10 +526,10 @@ class Simulation:
                 self.last_statistics_ti = self.ti
             dt = self.timeline.time(self.ti) - self.timeline.time(ti_prev)
             self.last_dt = dt
-            if len(self.active):
+            if nactive:
                 wall_step = wallclock.perf_counter() - step_start
                 self.info_log.write(f"Sync-Point {self.step}, Time: {self.time.t:.17g}, Systemstep: {dt:.17g}, "
-                                    f"active: {len(self.active)}\n")
+                                    f"active: {nactive}\n")
                 self.timings_log.write(f"{self.step} {self.time.t:.10g} {dt:.6g} {wall_step:.6g} "
                                        + " ".join(f"{v:.6g}" for v in self.timings.values()) + "\n")
                 if reporter:
@@ -478,12 +539,13 @@ class Simulation:
             if self.max_steps is not None and steps_this_run >= self.max_steps:
                 status = "stopped"
                 break
-            if self.wall_used() > 0.85 * self.params["TimeLimitCPU"]:
-                print(f"gadgetpy: 85% of TimeLimitCPU = {self.params['TimeLimitCPU']} s used; writing restart files "
-                      f"and stopping at step {self.step}", file=sys.stderr)
+            if comm.max(self.wall_used()) > 0.85 * self.params["TimeLimitCPU"]:
+                if comm.is_root:
+                    print(f"gadgetpy: 85% of TimeLimitCPU = {self.params['TimeLimitCPU']} s used; writing restart files "
+                          f"and stopping at step {self.step}", file=sys.stderr)
                 status = "stopped"
                 break
-            if wallclock.time() - last_restart > self.params["CpuTimeBetRestartFile"]:
+            if comm.max(wallclock.time() - last_restart) > self.params["CpuTimeBetRestartFile"]:
                 self.write_restart()
                 last_restart = wallclock.time()
         if status == "stopped":
@@ -500,27 +562,28 @@ class Simulation:
         self.timings["restart"] += wallclock.perf_counter() - t0
 
     def _write_cpu_summary(self):
+        """cpu.txt: seconds per part (on several ranks: the mean and the largest over the ranks,
+        so that the imbalance shows)."""
         path = os.path.join(self.output_dir, "cpu.txt")
-        total = self.wall_used()
+        names = list(self.timings)
+        values = np.array([self.wall_used()] + [self.timings[k] for k in names])
+        per_rank = self.comm.allgather(values)
+        if not self.comm.is_root:
+            return
+        per_rank = np.array(per_rank)
+        mean, largest = per_rank.mean(axis=0), per_rank.max(axis=0)
         with AtomicFiles([path]) as (tmp,):
             with open(tmp, "w") as f:
-                f.write(f"# gadgetpy wall-clock seconds per part after step {self.step} (this run segment)\n")
-                f.write(f"total {total:.6g}\n")
-                for name, seconds in self.timings.items():
-                    f.write(f"{name.replace(' ', '_')} {seconds:.6g}\n")
+                f.write(f"# gadgetpy wall-clock seconds per part after step {self.step} (this run segment)"
+                        + (f"; {self.comm.size} ranks: mean and largest over the ranks" if self.comm.size > 1 else "")
+                        + "\n")
+                for k, name in enumerate(["total"] + names):
+                    extra = f" {largest[k]:.6g}" if self.comm.size > 1 else ""
+                    f.write(f"{name.replace(' ', '_')} {mean[k]:.6g}{extra}\n")
 
     def close(self):
         for log in (self.energy_log, self.info_log, self.timings_log):
             log.close()
-
-
-def _mpi_ranks_from_environment():
-    """The size of an MPI job as the launchers (MPICH/Hydra, Open MPI, PMIx, Slurm) announce it."""
-    for key in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"):
-        value = os.environ.get(key, "")
-        if value.isdigit():
-            return int(value)
-    return 1
 
 
 def _ic_exists(path):

@@ -110,7 +110,7 @@ class _serial_if_small:
 
 
 def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
-                active=None, leafsize=LEAFSIZE, groupsize=GROUPSIZE, rsplit=0.0, rcut=0.0):
+                active=None, leafsize=LEAFSIZE, groupsize=GROUPSIZE, rsplit=0.0, rcut=0.0, ids=None, root=None):
     """Tree accelerations, potentials and interaction counts in the input order (internal).
 
     hsoft is the spline support (2.8 x the Plummer-equivalent softening), checked arrays;
@@ -119,14 +119,35 @@ def tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize
     acc (N,3), pot (N,), nint (N,) (zero for inactive particles).
     rsplit > 0 (periodic boxes): the TreePM short-range part with split scale r_s = rsplit and
     cut-off radius rcut (lengths, not units of r_s); the mesh part is ``pm.pm_forces``.
-    Small N (< SERIAL_BELOW) runs on one thread (same bits)."""
+    Small N (< SERIAL_BELOW) runs on one thread (same bits). ids: particle IDs (orders particles
+    of equal tree key); root: (origin, side) of the root cube (default: box or bounding cube)."""
     with _serial_if_small(pos.shape[0]):
         return _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
-                            active, leafsize, groupsize, rsplit, rcut)
+                            active, leafsize, groupsize, rsplit, rcut, ids, root)
+
+
+def walk_arguments(boxsize, rsplit):
+    """(periodic, L, Ewald table, its size, psi0) for tree_walk."""
+    if rsplit > 0.0:
+        if boxsize is None:
+            raise UserError("gravity: the TreePM short-range force needs a periodic box")
+        return True, boxsize, np.zeros((2, 2, 2, 4)), 1, 0.0
+    return _periodic_args(boxsize)
+
+
+def chunk_order(ngroups):
+    """Chunks of consecutive groups (spatial neighbours: cache reuse between walks), dealt out
+    round-robin so that the static split of the prange over T threads gives every thread chunks
+    from all over the particle set (load balance). Results do not depend on it."""
+    import numba
+
+    nchunks = min(ngroups, 1024)
+    nthreads = max(1, numba.get_num_threads())
+    return np.concatenate([np.arange(t, nchunks, nthreads) for t in range(nthreads)])
 
 
 def _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
-                 active, leafsize, groupsize, rsplit, rcut):
+                 active, leafsize, groupsize, rsplit, rcut, ids, root):
     import numba
 
     from gadgetpy.gravity.tree import Tree
@@ -135,13 +156,8 @@ def _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsiz
     n = pos.shape[0]
     if n == 0:
         return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
-    if rsplit > 0.0:
-        if boxsize is None:
-            raise UserError("gravity: the TreePM short-range force needs a periodic box")
-        periodic, L, table, en, psi0 = True, boxsize, np.zeros((2, 2, 2, 4)), 1, 0.0
-    else:
-        periodic, L, table, en, psi0 = _periodic_args(boxsize)
-    tree = Tree(pos, mass, hsoft, leafsize=leafsize, boxsize=boxsize)
+    periodic, L, table, en, psi0 = walk_arguments(boxsize, rsplit)
+    tree = Tree(pos, mass, hsoft, leafsize=leafsize, boxsize=boxsize, ids=ids, root=root)
     o = tree.order
     act = np.ones(n, dtype=np.bool_) if active is None else np.ascontiguousarray(active[o], dtype=np.bool_)
     geo = aold is None
@@ -149,16 +165,10 @@ def _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsiz
     nodes = np.ascontiguousarray(np.column_stack((tree.center, tree.length, tree.com, tree.mtot,
                                                   tree.hmax, tree.next.astype(np.float64))))
     groups = make_groups(tree.count, tree.next, groupsize)
-    # chunks of consecutive groups (spatial neighbours: cache reuse between walks), dealt out
-    # round-robin so that the static split of the prange over T threads gives every thread
-    # chunks from all over the particle set (load balance). Results do not depend on it.
-    nchunks = min(len(groups), 1024)
-    nthreads = max(1, numba.get_num_threads())
-    chunk_order = np.concatenate([np.arange(t, nchunks, nthreads) for t in range(nthreads)])
-    acc_s, pot_s, nint_s, nbad = tree_walk(
+    acc_s, pot_s, nint_s, nbad, _ = tree_walk(
         tree.pos, tree.mass, tree.hsoft, act, ao, geo, int(mode), float(theta), float(alpha),
         float(thetamax), float(G), periodic, L, table, en, psi0, groups, nodes, tree.quad,
-        tree.start, tree.count, chunk_order, int(tree.count[groups].max()), float(rsplit), float(rcut))
+        tree.start, tree.count, chunk_order(len(groups)), int(tree.count[groups].max()), float(rsplit), float(rcut))
     _check_bad(nbad)
     acc = np.empty_like(acc_s)
     acc[o] = acc_s

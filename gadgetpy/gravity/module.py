@@ -5,6 +5,7 @@ from gadgetpy.errors import ParameterError
 from gadgetpy.gravity import FIRST_PASS_THETA, tree_forces  # noqa: F401
 from gadgetpy.gravity.softening import support_radius
 from gadgetpy.modules import Module
+from gadgetpy.parallel.comm import comm_of
 
 
 def _get(params, name, default=None):
@@ -73,10 +74,18 @@ class GravityModule(Module):
             self.treepm = True
             self.name = self.name[:-1] + f"; TreePM, PMGRID {self.pmgrid}, ASMTH {self.asmth:g}, RCUT {self.rcut:g})"
         self._aold = None  # |a| of the previous force computation, for the relative criterion
+        self._work = None  # interactions per particle in the last force computation
         self._pot = None
         self._pot_pos = None
+        self.domain = None
+        self.comm = comm_of(sim)
+        if self.treepm and comm_of(sim).size > 1:
+            raise ParameterError(f"{sim.source}: PMGRID = {self.pmgrid} on {comm_of(sim).size} MPI ranks: the distributed "
+                                 "mesh of TreePM is not in this version (run tree gravity with Ewald on several ranks, "
+                                 "PMGRID 0, or TreePM on one rank)")
 
     def setup(self, sim):
+        self.domain = getattr(sim, "domain", None)
         softening_per_type(sim.params, self._a(sim), self.comoving, sim.particles.npart)  # check now
         if self.want_pot:
             sim.particles.allocate("pot")
@@ -96,9 +105,14 @@ class GravityModule(Module):
 
     def _forces(self, sim, active_mask):
         p = sim.particles
-        n = p.n
-        aold = self._aold if (self.criterion == 1 and self._aold is not None and len(self._aold) == n) else None
+        aold = self._aold if (self.criterion == 1 and self._have_aold()) else None
         mode = 1 if aold is not None else 0
+        if self.comm.size > 1:
+            from gadgetpy.parallel.let import distributed_tree_forces
+
+            return distributed_tree_forces(self.comm, self.domain, p.pos, p.mass, self._hsoft(sim), p.ids,
+                                           float(sim.units.G), mode, self.theta, self.errtol, self.thetamax, aold,
+                                           self._boxsize(sim), active_mask)
         if self.treepm:
             # the mesh force of all particles every step (GADGET computes it on its own, longer step)
             from gadgetpy.gravity import treepm_forces
@@ -107,27 +121,37 @@ class GravityModule(Module):
                                  self.errtol, self.thetamax, aold, self._boxsize(sim), self.pmgrid,
                                  self.asmth, self.rcut, active=active_mask)
         return tree_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
-                           self.errtol, self.thetamax, aold, self._boxsize(sim), active=active_mask)
+                           self.errtol, self.thetamax, aold, self._boxsize(sim), active=active_mask, ids=p.ids,
+                           root=self.domain.root if self.domain is not None else None)
+
+    def _have_aold(self):
+        """Every rank has |a_old| of all its particles (a collective decision)."""
+        return bool(self.comm.min(int(self._aold is not None and len(self._aold) == self._n)))
 
     def compute_forces(self, sim, active):
         p = sim.particles
         n = p.n
-        if n == 0:
+        self._n = n
+        if self.comm.sum(n) == 0:
             return
         active = np.asarray(active, dtype=np.int64)
         mask = np.zeros(n, dtype=np.bool_)
         mask[active] = True
-        if self.criterion == 1 and (self._aold is None or len(self._aold) != n):
+        all_active = bool(self.comm.min(int(len(active) == n)))
+        if self.criterion == 1 and not self._have_aold():
             # first step of the relative criterion: a geometric pass provides |a_old| (GADGET)
             acc0, _, _ = self._forces(sim, None)
             self._aold = np.sqrt((acc0 ** 2).sum(axis=1))
-        acc, pot, nint = self._forces(sim, None if len(active) == n else mask)
+        acc, pot, nint = self._forces(sim, None if all_active else mask)
         p.acc[active] += acc[active]
         if self._aold is None or len(self._aold) != n:
             self._aold = np.zeros(n)
         self._aold[active] = np.sqrt((acc[active] ** 2).sum(axis=1))
+        if self._work is None or len(self._work) != n:
+            self._work = np.ones(n)
+        self._work[active] = nint[active]
         self.interactions = float(nint[active].mean()) if len(active) else 0.0
-        if len(active) == n:
+        if all_active:
             self._pot = pot
             self._pot_pos = p.pos.copy()
         else:
@@ -135,9 +159,11 @@ class GravityModule(Module):
 
     def _potential(self, sim):
         p = sim.particles
-        if self._pot is not None and self._pot_pos is not None and np.array_equal(self._pot_pos, p.pos):
+        self._n = p.n
+        cached = self._pot is not None and self._pot_pos is not None and np.array_equal(self._pot_pos, p.pos)
+        if self.comm.min(int(cached)):
             return self._pot
-        if p.n == 0:
+        if self.comm.sum(p.n) == 0:
             return np.zeros(0)
         _, pot, _ = self._forces(sim, None)
         self._pot = pot
@@ -146,12 +172,12 @@ class GravityModule(Module):
 
     def energies(self, sim):
         p = sim.particles
-        if p.n == 0:
+        if self.comm.sum(p.n) == 0:
             return {"potential": 0.0}
         return {"potential": float(0.5 * np.dot(p.mass, self._potential(sim)))}
 
     def before_snapshot(self, sim):
-        if self.want_pot and sim.particles.n:
+        if self.want_pot:
             sim.particles.allocate("pot")[:] = self._potential(sim)
 
     def timestep_limit(self, sim, active):
@@ -170,9 +196,30 @@ class GravityModule(Module):
             return np.sqrt(2.0 * sim.params["ErrTolIntAccuracy"] * eps / acc)
 
     def restart_state(self):
-        """The previous step's |a| that the relative opening criterion needs."""
-        return {} if self._aold is None else {"aold": self._aold}
+        """The previous step's |a| that the relative opening criterion needs, the interaction
+        counts, and the domain decomposition (its root cube fixes the tree's geometry)."""
+        state = {} if self._aold is None else {"aold": self._aold}
+        if self._work is not None:
+            state["work"] = self._work
+        if self.domain is not None:
+            state.update(self.domain.state())
+        return state
 
     def restore_state(self, state):
         if "aold" in state:
             self._aold = np.array(state["aold"], dtype=np.float64)
+        if "work" in state:
+            self._work = np.array(state["work"], dtype=np.float64)
+        if self.domain is not None:
+            self.domain.restore(state)
+
+    def local_arrays(self):
+        arrays = {}
+        for name in ("_aold", "_work"):
+            if getattr(self, name) is not None:
+                arrays[name] = (getattr(self, name), "all")
+        self._pot = self._pot_pos = None  # the potential cache is for the old order
+        return arrays
+
+    def work(self):
+        return self._work

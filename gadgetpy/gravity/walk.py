@@ -65,6 +65,67 @@ def _wrap(d, L, half, periodic):
     return d
 
 
+SKIP, ACCEPT, OPEN, OPEN_LEAF_FAR, OPEN_LEAF_NEAR = 0, 1, 2, 3, 4
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def node_decision(i, nodes, gcx, gcy, gcz, gwx, gwy, gwz, hg, amin, relative, theta2, alpha_over_G, thetamax2,
+                  periodic, L, half, lopen, rcut2):
+    """What the walk of a group (box centre gc, half-widths gw, largest softening hg, smallest
+    |a_old| amin) does with node i: SKIP it (massless, or beyond the TreePM cut), ACCEPT its
+    multipole, OPEN it (its children follow it in preorder), or open a leaf bucket whose
+    particles are far (point masses) or near (softened pairs). Every test is monotonic in the
+    group: a larger box, a larger hg or a smaller amin never opens fewer nodes, which is what
+    lets a domain decide which of its nodes another domain's walks can open
+    (``gadgetpy.parallel.let``)."""
+    m = nodes[i, 7]
+    if m == 0.0:  # no mass: nothing to add
+        return SKIP
+    l = nodes[i, 3]
+    l2 = l * l
+    if rcut2 < np.inf:
+        cx = max(abs(_wrap(nodes[i, 0] - gcx, L[0], half[0], periodic)) - 0.5 * l - gwx, 0.0)
+        cy = max(abs(_wrap(nodes[i, 1] - gcy, L[1], half[1], periodic)) - 0.5 * l - gwy, 0.0)
+        cz = max(abs(_wrap(nodes[i, 2] - gcz, L[2], half[2], periodic)) - 0.5 * l - gwz, 0.0)
+        if cx * cx + cy * cy + cz * cz > rcut2:
+            return SKIP
+    # distance from the centre of mass to the group box (nearest image)
+    dx = max(abs(_wrap(nodes[i, 4] - gcx, L[0], half[0], periodic)) - gwx, 0.0)
+    dy = max(abs(_wrap(nodes[i, 5] - gcy, L[1], half[1], periodic)) - gwy, 0.0)
+    dz = max(abs(_wrap(nodes[i, 6] - gcz, L[2], half[2], periodic)) - gwz, 0.0)
+    r2 = dx * dx + dy * dy + dz * dz
+    if relative:
+        # G M l^2 / r^4 > alpha |a_old|  <=>  M l^2 > (alpha / G) |a_old| r^4
+        opened = m * l2 > alpha_over_G * amin * r2 * r2 or l2 > thetamax2 * r2
+    else:
+        opened = l2 > theta2 * r2
+    leaf = int(nodes[i, 9]) == i + 1
+    hmax = max(hg, nodes[i, 8])
+    near = False
+    # The safeguards can only trigger for a node whose centre of mass is within 1.1 l (per
+    # axis) of the group box (overlap of the 0.6 l extended cube) or within hmax + sqrt(3) l
+    # (softening reach of the cube): skip the test for the many nodes farther away.
+    if (not opened or leaf) and (r2 < 3.63 * l2 or r2 <= (hmax + 1.7320508075688772 * l) ** 2):
+        # box overlap (node cube extended to 0.6 l) and softening reach
+        ex = abs(_wrap(nodes[i, 0] - gcx, L[0], half[0], periodic))
+        ey = abs(_wrap(nodes[i, 1] - gcy, L[1], half[1], periodic))
+        ez = abs(_wrap(nodes[i, 2] - gcz, L[2], half[2], periodic))
+        inside = ex < 0.6 * l + gwx and ey < 0.6 * l + gwy and ez < 0.6 * l + gwz
+        bx = max(ex - 0.5 * l - gwx, 0.0)
+        by = max(ey - 0.5 * l - gwy, 0.0)
+        bz = max(ez - 0.5 * l - gwz, 0.0)
+        near = bx * bx + by * by + bz * bz <= hmax * hmax
+        if inside or near:
+            opened = True
+    if periodic and l > lopen:
+        opened = True
+    if not opened:
+        return ACCEPT
+    if not leaf:
+        return OPEN
+    return OPEN_LEAF_NEAR if near else OPEN_LEAF_FAR
+
+
 @njit(cache=True, error_model="numpy")
 def _walk_group(gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L, half,
                 lopen, rcut2, nodes, nlist, rlist, rnear):
@@ -81,75 +142,48 @@ def _walk_group(gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, pe
     nnod = 0
     nleaf = 0
     relative = mode == 1 and not geo
-    gcx = gc[0]
-    gcy = gc[1]
-    gcz = gc[2]
-    gwx = gw[0]
-    gwy = gw[1]
-    gwz = gw[2]
     i = 0
     while i < nn:
-        nxt = int(nodes[i, 9])
-        m = nodes[i, 7]
-        if m == 0.0:  # no mass: nothing to add
-            i = nxt
-            continue
-        l = nodes[i, 3]
-        l2 = l * l
-        if rcut2 < np.inf:
-            cx = max(abs(_wrap(nodes[i, 0] - gcx, L[0], half[0], periodic)) - 0.5 * l - gwx, 0.0)
-            cy = max(abs(_wrap(nodes[i, 1] - gcy, L[1], half[1], periodic)) - 0.5 * l - gwy, 0.0)
-            cz = max(abs(_wrap(nodes[i, 2] - gcz, L[2], half[2], periodic)) - 0.5 * l - gwz, 0.0)
-            if cx * cx + cy * cy + cz * cz > rcut2:
-                i = nxt
-                continue
-        # distance from the centre of mass to the group box (nearest image)
-        dx = max(abs(_wrap(nodes[i, 4] - gcx, L[0], half[0], periodic)) - gwx, 0.0)
-        dy = max(abs(_wrap(nodes[i, 5] - gcy, L[1], half[1], periodic)) - gwy, 0.0)
-        dz = max(abs(_wrap(nodes[i, 6] - gcz, L[2], half[2], periodic)) - gwz, 0.0)
-        r2 = dx * dx + dy * dy + dz * dz
-        if relative:
-            # G M l^2 / r^4 > alpha |a_old|  <=>  M l^2 > (alpha / G) |a_old| r^4
-            opened = m * l2 > alpha_over_G * amin * r2 * r2 or l2 > thetamax2 * r2
-        else:
-            opened = l2 > theta2 * r2
-        leaf = nxt == i + 1
-        hmax = max(hg, nodes[i, 8])
-        near = False
-        # The safeguards can only trigger for a node whose centre of mass is within 1.1 l (per
-        # axis) of the group box (overlap of the 0.6 l extended cube) or within hmax + sqrt(3) l
-        # (softening reach of the cube): skip the test for the many nodes farther away.
-        if (not opened or leaf) and (r2 < 3.63 * l2 or r2 <= (hmax + 1.7320508075688772 * l) ** 2):
-            # box overlap (node cube extended to 0.6 l) and softening reach
-            ex = abs(_wrap(nodes[i, 0] - gcx, L[0], half[0], periodic))
-            ey = abs(_wrap(nodes[i, 1] - gcy, L[1], half[1], periodic))
-            ez = abs(_wrap(nodes[i, 2] - gcz, L[2], half[2], periodic))
-            inside = ex < 0.6 * l + gwx and ey < 0.6 * l + gwy and ez < 0.6 * l + gwz
-            bx = max(ex - 0.5 * l - gwx, 0.0)
-            by = max(ey - 0.5 * l - gwy, 0.0)
-            bz = max(ez - 0.5 * l - gwz, 0.0)
-            near = bx * bx + by * by + bz * bz <= hmax * hmax
-            if inside or near:
-                opened = True
-        if periodic and l > lopen:
-            opened = True
-        if opened:
-            if leaf:  # leaf bucket: its particles
-                if nleaf == rlist.shape[0]:
-                    return nnod, -1  # list full: the caller enlarges it and walks again
-                rlist[nleaf] = i
-                rnear[nleaf] = near
-                nleaf += 1
-                i = nxt
-            else:
-                i += 1
-        else:
+        d = node_decision(i, nodes, gc[0], gc[1], gc[2], gw[0], gw[1], gw[2], hg, amin, relative, theta2,
+                          alpha_over_G, thetamax2, periodic, L, half, lopen, rcut2)
+        if d == OPEN:
+            i += 1
+        elif d == SKIP:
+            i = int(nodes[i, 9])
+        elif d == ACCEPT:
             if nnod == nlist.shape[0]:
                 return -1, nleaf
             nlist[nnod] = i
             nnod += 1
-            i = nxt
+            i = int(nodes[i, 9])
+        else:  # leaf bucket: its particles
+            if nleaf == rlist.shape[0]:
+                return nnod, -1  # list full: the caller enlarges it and walks again
+            rlist[nleaf] = i
+            rnear[nleaf] = d == OPEN_LEAF_NEAR
+            nleaf += 1
+            i = int(nodes[i, 9])
     return nnod, nleaf
+
+
+@njit(cache=True, error_model="numpy")
+def mark_opened(gc, gw, hg, amin, geo, mode, theta2, alpha_over_G, thetamax2, periodic, L, half, lopen, rcut2,
+                nodes, opened):
+    """The walk of one group without its lists: flag every node it opens (children needed) or
+    every leaf whose particles it needs, in ``opened`` (or-ed in)."""
+    nn = nodes.shape[0]
+    relative = mode == 1 and not geo
+    i = 0
+    while i < nn:
+        d = node_decision(i, nodes, gc[0], gc[1], gc[2], gw[0], gw[1], gw[2], hg, amin, relative, theta2,
+                          alpha_over_G, thetamax2, periodic, L, half, lopen, rcut2)
+        if d == OPEN:
+            opened[i] = True
+            i += 1
+        else:
+            if d == OPEN_LEAF_FAR or d == OPEN_LEAF_NEAR:
+                opened[i] = True
+            i = int(nodes[i, 9])
 
 
 @njit(cache=True, error_model="numpy")
@@ -501,7 +535,9 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
     cached top of the tree), taken in the order chunk_order (a permutation of the chunks).
     rsplit > 0 (periodic only): TreePM short-range forces with split scale r_s = rsplit and
     cut-off rcut (absolute length): erfc split factors, nearest image, no Ewald correction.
-    Returns acc (n,3), pot (n,), nint (n,), nbad (number of coincident pairs at zero softening).
+    Returns acc (n,3), pot (n,), nint (n,), nbad (number of coincident pairs at zero softening),
+    nmissing (opened nodes whose particles are not in the arrays: count < 0, a distributed tree
+    whose owner's export was incomplete; zero on one rank).
     """
     n = pos.shape[0]
     acc = np.zeros((n, 3))
@@ -509,6 +545,7 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
     nint = np.zeros(n, dtype=np.int64)
     nchunks = chunk_order.shape[0]
     bad = np.zeros(nchunks, dtype=np.int64)
+    missing = np.zeros(nchunks, dtype=np.int64)
     half = 0.5 * L
     halfinv = 2.0 / L
     lopen = 0.35 * L.min()
@@ -590,6 +627,9 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
             nfar = 0
             for q in range(nleaf):
                 cnt = count[rlist[q]]
+                if cnt < 0:  # a pruned node of a distributed tree: its owner did not send it
+                    missing[c] += 1
+                    cnt = 0
                 npart += cnt
                 if not rnear[q]:
                     nfar += cnt
@@ -602,7 +642,7 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
             for q in range(nleaf):
                 lf = rlist[q]
                 if rnear[q]:
-                    for j in range(start[lf], start[lf] + count[lf]):
+                    for j in range(start[lf], start[lf] + max(count[lf], 0)):
                         srcs[nnear, 0] = pos[j, 0]
                         srcs[nnear, 1] = pos[j, 1]
                         srcs[nnear, 2] = pos[j, 2]
@@ -610,7 +650,7 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                         srcs[nnear, 4] = hsoft[j]
                         nnear += 1
                 else:
-                    for j in range(start[lf], start[lf] + count[lf]):
+                    for j in range(start[lf], start[lf] + max(count[lf], 0)):
                         srcp[nfar, 0] = pos[j, 0]
                         srcp[nfar, 1] = pos[j, 1]
                         srcp[nfar, 2] = pos[j, 2]
@@ -643,4 +683,4 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                 # the mesh adds them)
                 pot[i] = G * tb[7, t]
                 nint[i] = npart + nnod - 1
-    return acc, pot, nint, bad.sum()
+    return acc, pot, nint, bad.sum(), missing.sum()

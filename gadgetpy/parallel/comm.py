@@ -220,6 +220,13 @@ class MPIComm:
 _WORLD = None
 
 
+def comm_of(sim):
+    """The communicator of a run (``sim.comm``), the serial one for objects without it (tests
+    drive modules with minimal stand-ins of a Simulation)."""
+    comm = getattr(sim, "comm", None)
+    return comm if comm is not None else SerialComm()
+
+
 def world():
     """The run's communicator: MPI_COMM_WORLD when started by an MPI launcher on more than one
     rank (mpi4py imported only then), the serial stand-in otherwise."""

@@ -195,7 +195,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
                       hmax_allowed, want_y=False, first_radius=1.1):
     """Smoothing lengths and densities of the ``active`` (bool mask, original order) particles on
     ``grid``; results are written into the arrays of ``out`` (dict, original order: h, rho, f, divv,
-    curl, nngb, y, dydh, dndh; any subset) at the active entries. Returns the number of gather rounds. A particle
+    curl, nngb, y, dydh, dndh, and reach: the largest radius searched; any subset) at the active entries. Returns the number of gather rounds. A particle
     that cannot find its neighbours raises UserError naming its ID and h."""
     from gadgetpy.errors import UserError
 
@@ -215,8 +215,10 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
     done = np.zeros(n, dtype=np.bool_)
     rounds = 0
     todo = s_active
+    s_reach = np.zeros(n)  # the largest radius searched around each target
     while True:
         rounds += 1
+        s_reach = np.where(todo, np.maximum(s_reach, s_rc), s_reach)
         tcells, crad = target_cells(todo, grid.cell, s_rc)
         if tcells.size == 0:
             break
@@ -245,6 +247,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
         todo = again
     sel = np.flatnonzero(s_active)
     dest = order[sel]
+    res["reach"] = s_reach
     for k, arr in out.items():
         arr[dest] = res[k][sel]
     return rounds

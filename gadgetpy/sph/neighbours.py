@@ -27,7 +27,11 @@ class Grid:
     order (N) sorted position -> original index, cell_start (ncell+1), cell (N, sorted),
     x, y, z (sorted copies of the positions)."""
 
-    def __init__(self, pos, box, cell_size, max_cells=None):
+    def __init__(self, pos, box, cell_size, max_cells=None, ids=None, bounds=None):
+        """ids: particle IDs, to order each cell's particles by ID (the sums over neighbours then
+        run in an order that does not depend on how the particles are stored: the same bits on
+        any number of ranks); bounds: (lo, hi) of an open region to cover (default: the
+        particles' bounding box), and max_cells then counts for all ranks' particles."""
         pos = np.ascontiguousarray(pos, dtype=np.float64)
         n = len(pos)
         self.periodic = box is not None
@@ -39,8 +43,11 @@ class Grid:
             extent = self.box.copy()
         else:
             self.box = np.zeros(3)
-            lo = pos.min(axis=0) if n else np.zeros(3)
-            hi = pos.max(axis=0) if n else np.ones(3)
+            if bounds is not None:
+                lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+            else:
+                lo = pos.min(axis=0) if n else np.zeros(3)
+                hi = pos.max(axis=0) if n else np.ones(3)
             self.origin = lo.copy()
             extent = np.maximum(hi - lo, 1e-300) * (1.0 + 1e-12)
         cell_size = max(float(cell_size), 1e-300)
@@ -50,7 +57,12 @@ class Grid:
             nc = np.maximum(nc // 2, 1)
         self.nc = nc
         self.cs = extent / nc
-        self.cell, self.order, self.cell_start = _sort_by_cell(pos, self.origin, self.cs, self.nc)
+        if ids is not None and n > 1 and not np.all(ids[1:] > ids[:-1]):
+            by_id = np.argsort(ids, kind="stable")
+            self.cell, order, self.cell_start = _sort_by_cell(pos[by_id], self.origin, self.cs, self.nc)
+            self.order = by_id[order]
+        else:
+            self.cell, self.order, self.cell_start = _sort_by_cell(pos, self.origin, self.cs, self.nc)
         self.x = pos[self.order, 0].copy()
         self.y = pos[self.order, 1].copy()
         self.z = pos[self.order, 2].copy()

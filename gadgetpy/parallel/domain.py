@@ -1,0 +1,321 @@
+"""Domain decomposition: a top-level tree of key ranges, Peano-Hilbert segments of it per rank,
+and the particle exchange that puts every particle on the rank that owns its cube.
+
+The root cube is the gravity tree's (the periodic box, or a cube around the particles with
+slack: ``root_cube``). The top-level tree refines that cube (in the tree's Morton key space)
+until no top leaf holds more than max(N / (size * TopNodeFactor), GROUPSIZE) particles; the top
+leaves, ordered along the Peano-Hilbert curve (Hilbert index of each cube, Skilling 2004), are
+cut into ``size`` contiguous segments of equal measured work (the cost of each particle's last
+force computation), so a domain is compact in space and its pieces are whole octree nodes.
+
+Invariants the distributed tree relies on (``gadgetpy.parallel.let``):
+- a top leaf is a node of the global octree, so the subtree a rank builds below it is exactly
+  the single-rank tree's subtree;
+- every node the top tree splits holds more than GROUPSIZE particles, so no walk group (the
+  largest nodes with at most GROUPSIZE particles) spans two top leaves. Particles move between
+  decompositions; ``update`` checks this every step (one small allreduce) and decomposes again
+  when it fails, when the work imbalance passes ``imbalance_limit``, or when a particle leaves
+  the root cube (open boundaries).
+Particles that crossed into another rank's cube are sent there at every ``update`` (an
+Alltoallv of the few that moved); a full decomposition sends whatever must move.
+
+On one rank the top tree is the root alone and nothing is ever sent: a one-rank run differs from
+an MPI run only by not exchanging.
+"""
+import numpy as np
+from numba import njit
+
+from gadgetpy.gravity.tree import BITS, MAXLEVEL, _unspread, cube_keys, morton_keys, open_root
+from gadgetpy.particles import Particles
+
+GROUPSIZE = 128
+ROOT_SLACK = 1.125  # open boundaries: root cube side = slack x the particles' extent
+
+
+# ----------------------------------------------------------------------------- Hilbert order
+@njit(cache=True)
+def hilbert_index(ix, iy, iz, bits):
+    """Index along the 3D Hilbert curve of the cell (ix, iy, iz) of a 2^bits grid (Skilling
+    2004, "Programming the Hilbert curve": axes to transpose, then interleave)."""
+    x = np.empty(3, dtype=np.int64)
+    x[0] = ix
+    x[1] = iy
+    x[2] = iz
+    m = np.int64(1) << (bits - 1)
+    q = m
+    while q > 1:
+        p = q - 1
+        for i in range(3):
+            if x[i] & q:
+                x[0] ^= p
+            else:
+                t = (x[0] ^ x[i]) & p
+                x[0] ^= t
+                x[i] ^= t
+        q >>= 1
+    for i in range(1, 3):
+        x[i] ^= x[i - 1]
+    t = np.int64(0)
+    q = m
+    while q > 1:
+        if x[2] & q:
+            t ^= q - 1
+        q >>= 1
+    for i in range(3):
+        x[i] ^= t
+    key = np.uint64(0)
+    for b in range(bits - 1, -1, -1):
+        for i in range(3):
+            key = (key << np.uint64(1)) | np.uint64((x[i] >> b) & 1)
+    return key
+
+
+@njit(cache=True)
+def _cube_hilbert(top_key):
+    out = np.empty(top_key.shape[0], dtype=np.uint64)
+    for k in range(top_key.shape[0]):
+        kb = top_key[k]
+        ix = _unspread(kb >> np.uint64(2))
+        iy = _unspread(kb >> np.uint64(1))
+        iz = _unspread(kb)
+        out[k] = hilbert_index(np.int64(ix), np.int64(iy), np.int64(iz), BITS)
+    return out
+
+
+def root_cube(comm, pos, box):
+    """(origin, side) of the root cube: the periodic box, or the particles' bounding cube with
+    ROOT_SLACK (so that it survives many steps of motion)."""
+    if box is not None:
+        return np.zeros(3), float(np.max(box))
+    n = comm.sum(len(pos))
+    lo = comm.min(pos.min(axis=0) if len(pos) else np.full(3, np.inf))
+    hi = comm.max(pos.max(axis=0) if len(pos) else np.full(3, -np.inf))
+    if n == 0:
+        lo, hi = np.zeros(3), np.ones(3)
+    origin, side = open_root(lo, hi)
+    centre = origin + 0.5 * side
+    side *= ROOT_SLACK
+    return centre - 0.5 * side, side
+
+
+def wrapped(pos, box):
+    if box is None:
+        return pos
+    L = np.asarray(box, dtype=np.float64)
+    w = pos - np.floor(pos / L) * L
+    return np.where(w >= L, 0.0, w)
+
+
+class Domain:
+    """The decomposition of one run (identical on every rank)."""
+
+    def __init__(self, comm, box, top_node_factor=8.0, imbalance_limit=1.1):
+        self.comm = comm
+        self.box = None if box is None else np.asarray(box, dtype=np.float64).reshape(3)
+        self.top_node_factor = float(top_node_factor)
+        self.imbalance_limit = float(imbalance_limit)
+        self.root = None
+        self.decompositions = 0
+        self.exchanged = 0  # particles sent to other ranks, in total
+
+    # ------------------------------------------------------------------------- keys
+    def keys(self, pos):
+        origin, side = self.root
+        return morton_keys(np.ascontiguousarray(wrapped(pos, self.box)), origin, side)
+
+    def top_leaf_of(self, keys):
+        return np.searchsorted(self.top_key, keys, side="right") - 1
+
+    def _inside_root(self, pos):
+        if self.box is not None:
+            return True
+        origin, side = self.root
+        ok = bool(len(pos) == 0 or (np.all(pos >= origin) and np.all(pos < origin + side)))
+        return bool(self.comm.min(int(ok)))
+
+    # ------------------------------------------------------------------------- top tree
+    def _top_tree(self, keys):
+        """Refine the root cube until no top leaf holds more than the threshold (global counts
+        by one allreduce per level)."""
+        comm = self.comm
+        ntotal = comm.sum(len(keys))
+        threshold = np.inf if comm.size == 1 else max(ntotal / (comm.size * self.top_node_factor), GROUPSIZE)
+        skeys = np.sort(keys)
+        level = np.zeros(1, dtype=np.int64)
+        key = np.zeros(1, dtype=np.uint64)
+        final_level, final_key, final_count = [], [], []
+        while len(level):
+            lo = np.searchsorted(skeys, key)
+            hi = np.searchsorted(skeys, key + cube_keys(level))
+            counts = comm.sum((hi - lo).astype(np.int64))
+            split = (counts > threshold) & (level < MAXLEVEL)
+            final_level.append(level[~split])
+            final_key.append(key[~split])
+            final_count.append(counts[~split])
+            level, key = level[split], key[split]
+            if len(level):
+                shift = (3 * (MAXLEVEL - level - 1)).astype(np.uint64)
+                level = np.repeat(level + 1, 8)
+                key = (np.repeat(key, 8) | (np.tile(np.arange(8, dtype=np.uint64), len(shift))
+                                            << np.repeat(shift, 8)))
+        level = np.concatenate(final_level)
+        key = np.concatenate(final_key)
+        count = np.concatenate(final_count)
+        order = np.argsort(key)
+        return level[order], key[order], count[order]
+
+    def decompose(self, particles, work=None):
+        """A new top tree and assignment from the current positions, then the exchange.
+        work: cost per local particle (None: equal). Returns the new Particles (and the order
+        map of ``exchange``)."""
+        comm = self.comm
+        if self.root is None or not self._inside_root(particles.pos):
+            self.root = root_cube(comm, particles.pos, self.box)
+        keys = self.keys(particles.pos)
+        self.top_level, self.top_key, self.top_count = self._top_tree(keys)
+        ntop = len(self.top_key)
+        leaf = self.top_leaf_of(keys)
+        w = np.ones(len(keys)) if work is None else np.asarray(work, dtype=np.float64)
+        leaf_work = comm.exact_sum(np.bincount(leaf, weights=w, minlength=ntop))
+        # the top leaves in Peano-Hilbert order, cut into equal-work segments
+        ph = np.argsort(_cube_hilbert(self.top_key), kind="stable")
+        cum = np.cumsum(leaf_work[ph])
+        total = cum[-1] if ntop else 0.0
+        owner_ph = np.minimum((comm.size * (cum - 0.5 * leaf_work[ph]) / max(total, 1e-300)).astype(np.int64),
+                              comm.size - 1) if total > 0 else np.zeros(ntop, dtype=np.int64)
+        self.owner = np.empty(ntop, dtype=np.int64)
+        self.owner[ph] = owner_ph
+        self.ph_order = ph
+        self.decompositions += 1
+        return self.exchange(particles, self.owner[leaf])
+
+    def top_internal_counts_ok(self, keys):
+        """Every top node the top tree splits still holds more than GROUPSIZE particles."""
+        if len(self.top_key) <= 1:
+            return True
+        counts = self.comm.sum(np.bincount(self.top_leaf_of(keys), minlength=len(self.top_key)).astype(np.int64))
+        self.top_count = counts
+        # a parent at level l - 1 of the top leaves: all leaves with the same key prefix
+        for lev in range(int(self.top_level.max()), 0, -1):
+            shift = np.uint64(3 * (MAXLEVEL - lev + 1))
+            members = self.top_level >= lev
+            if not members.any():
+                continue
+            prefix = self.top_key[members] >> shift
+            _, inverse = np.unique(prefix, return_inverse=True)
+            sums = np.bincount(inverse, weights=counts[members])
+            if np.any(sums <= GROUPSIZE):
+                return False
+        return True
+
+    def update(self, particles, work=None):
+        """Before each force computation: decompose again if needed, else send the particles
+        that crossed into another rank's cubes. Returns the (possibly new) Particles."""
+        comm = self.comm
+        if self.root is None:
+            return self.decompose(particles, work)
+        if comm.size == 1:
+            if not self._inside_root(particles.pos):
+                self.root = root_cube(comm, particles.pos, self.box)
+            return particles
+        if not self._inside_root(particles.pos):
+            return self.decompose(particles, work)
+        keys = self.keys(particles.pos)
+        if not self.top_internal_counts_ok(keys):
+            return self.decompose(particles, work)
+        if work is not None:
+            mine = comm.allgather(float(np.sum(work)))
+            if max(mine) > self.imbalance_limit * (sum(mine) / len(mine)) and len(self.top_key) > comm.size:
+                return self.decompose(particles, work)
+        return self.exchange(particles, self.owner[self.top_leaf_of(keys)])
+
+    # ------------------------------------------------------------------------- exchange
+    def exchange(self, particles, dest, extra=None):
+        """Send every particle to rank dest[i]; the result is stored type by type, within a type
+        in the order (source rank, source position): the same input gives the same order."""
+        comm = self.comm
+        self.last_moved = None
+        if comm.size == 1:
+            return particles
+        dest = np.asarray(dest, dtype=np.int64)
+        moving = int(comm.sum(int(np.count_nonzero(dest != comm.rank))))
+        if moving == 0:
+            return particles
+        self.exchanged += moving
+        order = np.argsort(dest, kind="stable")
+        counts = np.bincount(dest, minlength=comm.size)
+        ptype = comm.alltoallv(particles.ptype[order], counts)
+        new_order = np.argsort(ptype, kind="stable")
+        npart = np.bincount(ptype, minlength=6).astype(np.int64)
+        out = Particles(npart)
+        from gadgetpy import fields as fieldtable
+
+        table = fieldtable.table()
+        gas = particles.slice(0)
+        gdest = dest[gas]
+        gorder = np.argsort(gdest, kind="stable")
+        gcounts = np.bincount(gdest, minlength=comm.size)
+        recv_gas_order = None
+        for name in particles.field_names():
+            array = getattr(particles, name)
+            if table[name].per_type():
+                if table[name].types != (0,):
+                    raise NotImplementedError(f"exchange of per-type field {name} of type {table[name].types}")
+                got = comm.alltoallv(array[gorder], gcounts)
+                if recv_gas_order is None:
+                    recv_gas_order = np.arange(len(got))
+                setattr(out, name, got[recv_gas_order])
+            else:
+                got = comm.alltoallv(array[order], counts)
+                setattr(out, name, got[new_order])
+            if name not in out._fields:
+                out._fields.append(name)
+        self.last_moved = (order, counts, new_order, gorder, gcounts)
+        return out
+
+    def move_arrays(self, arrays_all=(), arrays_gas=()):
+        """Send arrays aligned with the particles (or with the gas) along with the last exchange
+        (module state that is not a particle field). Returns the moved arrays."""
+        if self.last_moved is None:
+            return list(arrays_all), list(arrays_gas)
+        order, counts, new_order, gorder, gcounts = self.last_moved
+        comm = self.comm
+        moved_all = [comm.alltoallv(np.asarray(a)[order], counts)[new_order] for a in arrays_all]
+        moved_gas = [comm.alltoallv(np.asarray(a)[gorder], gcounts) for a in arrays_gas]
+        return moved_all, moved_gas
+
+    # ------------------------------------------------------------------------- restart
+    def state(self):
+        """Arrays that restore this decomposition (restart files; per rank, all the same)."""
+        if self.root is None:
+            return {}
+        return {"domain_root": np.append(self.root[0], self.root[1]), "domain_top_level": self.top_level,
+                "domain_top_key": self.top_key, "domain_owner": self.owner}
+
+    def restore(self, state):
+        if "domain_root" not in state:
+            return
+        r = np.asarray(state["domain_root"], dtype=np.float64)
+        self.root = (r[:3].copy(), float(r[3]))
+        self.top_level = np.asarray(state["domain_top_level"], dtype=np.int64)
+        self.top_key = np.asarray(state["domain_top_key"], dtype=np.uint64)
+        self.owner = np.asarray(state["domain_owner"], dtype=np.int64)
+        self.top_count = np.zeros(len(self.top_key), dtype=np.int64)
+
+    # ------------------------------------------------------------------------- geometry
+    def top_cubes(self):
+        """(lower corner (ntop, 3), side (ntop,)) of every top leaf."""
+        origin, side = self.root
+        cell = side / (1 << BITS)
+        ix = _unspread_array(self.top_key >> np.uint64(2))
+        iy = _unspread_array(self.top_key >> np.uint64(1))
+        iz = _unspread_array(self.top_key)
+        corner = origin + cell * np.column_stack((ix, iy, iz)).astype(np.float64)
+        return corner, side / 2.0 ** self.top_level
+
+
+def _unspread_array(v):
+    out = np.empty(len(v), dtype=np.uint64)
+    for i in range(len(v)):
+        out[i] = _unspread(v[i])
+    return out

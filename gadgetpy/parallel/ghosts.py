@@ -1,0 +1,127 @@
+"""SPH across ranks: ghost particles for the neighbour loops.
+
+Each rank describes, per top leaf it owns, the box of its active (target) gas particles and the
+radius its loops reach from them (one allgather of 8 numbers per such top leaf). Every rank then
+sends, to each other rank, its gas particles within that reach of one of the other rank's boxes
+(nearest periodic image) -- for the symmetric force loop, within max(reach, h_j) -- with the
+fields the loop needs (one Alltoallv per exchange, numpy rows, no pickling). The receiving rank
+appends them to its own gas for the neighbour search; they are never targets.
+
+The density loop's reach grows while smoothing lengths converge: ``SPHModule`` runs it with the
+ghost layer it has, and the targets whose search went beyond their top leaf's layer are run again
+from their first guess with a layer wide enough (``Ghosts.widen``): every target's iteration then
+sees exactly the neighbours it sees on one rank. With the neighbour grid's cells ordered by
+particle ID (``sph.neighbours.Grid(ids=...)``) and its geometry fixed globally, the sums run in
+the same order as on one rank, so densities and forces come out with the same bits.
+
+Selection cost: local gas x boxes of the other ranks (a numba loop). The boxes are few per rank
+(top leaves with active gas), but their number grows with the ranks; beyond some hundred ranks a
+tree over the boxes (or over the top leaves) would replace the flat loop.
+"""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _leaf_boxes(leaf, pos, active, reach, nleaf):
+    """Per top leaf: (lo xyz, hi xyz, max reach) over its active particles, and their count."""
+    box = np.empty((nleaf, 7))
+    box[:, 0:3] = np.inf
+    box[:, 3:6] = -np.inf
+    box[:, 6] = 0.0
+    cnt = np.zeros(nleaf, dtype=np.int64)
+    for i in range(pos.shape[0]):
+        if not active[i]:
+            continue
+        t = leaf[i]
+        cnt[t] += 1
+        for d in range(3):
+            box[t, d] = min(box[t, d], pos[i, d])
+            box[t, 3 + d] = max(box[t, 3 + d], pos[i, d])
+        box[t, 6] = max(box[t, 6], reach[i])
+    return box, cnt
+
+
+@njit(cache=True)
+def _select(pos, h, use_h, boxes, owners, periodic, L, nranks, me):
+    """mark[i, r]: gas particle i is needed by rank r."""
+    n = pos.shape[0]
+    mark = np.zeros((n, nranks), dtype=np.bool_)
+    nb = boxes.shape[0]
+    for i in range(n):
+        for b in range(nb):
+            r = owners[b]
+            if r == me or mark[i, r]:
+                continue
+            reach = boxes[b, 6]
+            if use_h:
+                reach = max(reach, h[i])
+            d2 = 0.0
+            for d in range(3):
+                c = 0.5 * (boxes[b, d] + boxes[b, 3 + d])
+                w = 0.5 * (boxes[b, 3 + d] - boxes[b, d])
+                x = pos[i, d] - c
+                if periodic:
+                    x -= L[d] * np.floor(x / L[d] + 0.5)
+                g = abs(x) - w
+                if g > 0.0:
+                    d2 += g * g
+            if d2 < reach * reach:
+                mark[i, r] = True
+    return mark
+
+
+class Ghosts:
+    """The ghost layer of one neighbour loop: who gets which of my gas particles."""
+
+    def __init__(self, comm, domain, box):
+        self.comm = comm
+        self.domain = domain
+        self.box = None if box is None else np.asarray(box, dtype=np.float64).reshape(3)
+        self.order = None
+        self.counts = None
+        self.boxes = None
+
+    def leaf_of(self, pos):
+        return self.domain.top_leaf_of(self.domain.keys(pos))
+
+    def describe(self, pos, active, reach):
+        """Share the target boxes: per own top leaf with active particles, their box and the
+        largest reach. Returns the per-particle top leaf (for ``widen``)."""
+        leaf = self.leaf_of(pos)
+        nleaf = len(self.domain.top_key)
+        box, cnt = _leaf_boxes(leaf, np.ascontiguousarray(pos), np.ascontiguousarray(active),
+                               np.ascontiguousarray(reach, dtype=np.float64), nleaf)
+        keep = np.flatnonzero(cnt > 0)
+        rows = np.column_stack((box[keep], keep.astype(np.float64), np.full(len(keep), float(self.comm.rank))))
+        self.boxes = self.comm.allgatherv(rows)
+        self.my_leaf = leaf
+        return leaf
+
+    def select(self, pos, h=None):
+        """Decide the ghosts to send (particles within the reach of another rank's boxes; with h,
+        within max(reach, h_j), the symmetric criterion r < max(h_i, h_j))."""
+        comm = self.comm
+        periodic = self.box is not None
+        L = self.box if periodic else np.ones(3)
+        boxes = np.ascontiguousarray(self.boxes[:, :7]) if self.boxes is not None and len(self.boxes) else \
+            np.zeros((0, 7))
+        owners = self.boxes[:, 8].astype(np.int64) if len(boxes) else np.zeros(0, dtype=np.int64)
+        hh = np.zeros(len(pos)) if h is None else np.ascontiguousarray(h, dtype=np.float64)
+        mark = _select(np.ascontiguousarray(pos), hh, h is not None, boxes, owners, periodic, L, comm.size, comm.rank)
+        dest_rows, dest_rank = np.nonzero(mark)  # row-major: particle by particle
+        by_rank = np.argsort(dest_rank, kind="stable")
+        self.order = dest_rows[by_rank]
+        self.counts = np.bincount(dest_rank, minlength=comm.size)
+        return int(self.counts.sum())
+
+    def send(self, *arrays):
+        """The ghosts' values of each array (aligned with my gas), in the receiving order: by
+        source rank, then the source's own order."""
+        return [self.comm.alltoallv(np.ascontiguousarray(np.asarray(a)[self.order]), self.counts) for a in arrays]
+
+    def widen(self, reach_needed, reach_had):
+        """Collective: do any targets need a larger layer than they had? Returns the bool mask
+        of my targets to run again (all ranks agree whether anyone must)."""
+        again = reach_needed > reach_had
+        return again, bool(self.comm.max(int(again.any())))

@@ -1,0 +1,204 @@
+"""Whole runs on 2 ranks against 1 rank: the same snapshots, bit for bit (matched by ID), and a
+2-rank restart that continues to the same bits."""
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from mpiutil import ROOT, run_mpi
+
+GRAVITY_RUN = """InitCondFile: {ics}
+OutputDir: {out}
+SnapshotFileBase: snap
+NumFilesPerSnapshot: {nfiles}
+TimeBegin: 0.0
+TimeMax: {tmax}
+TimeBetSnapshot: {dsnap}
+TimeOfFirstSnapshot: 0.0
+MaxSizeTimestep: 0.0625
+ErrTolIntAccuracy: 0.025
+UnitLength_in_cm: 1.0
+UnitMass_in_g: 1.0
+UnitVelocity_in_cm_per_s: 1.0
+GravityConstantInternal: 1.0
+SELFGRAVITY: true
+TypeOfOpeningCriterion: 1
+ErrTolForceAcc: 0.005
+SofteningComovingClass1: 0.01
+SofteningMaxPhysClass1: 0.01
+SofteningClassOfPartType1: 1
+TimeLimitCPU: 100000
+"""
+
+
+def env():
+    e = dict(os.environ)
+    e["PYTHONPATH"] = ROOT + os.pathsep + e.get("PYTHONPATH", "")
+    e["NUMBA_NUM_THREADS"] = "1"
+    return e
+
+
+def gadgetpy(*args):
+    r = subprocess.run([sys.executable, "-m", "gadgetpy", *args], capture_output=True, text=True, env=env(),
+                       timeout=900)
+    assert r.returncode == 0, r.stderr
+    return r
+
+
+def read_by_id(path_or_dir, number):
+    """{dataset: array sorted by ParticleIDs} of snapshot ``number`` (one file or a snapdir)."""
+    single = os.path.join(path_or_dir, f"snap_{number:03d}.hdf5")
+    files = [single] if os.path.exists(single) else sorted(
+        os.path.join(path_or_dir, f"snapdir_{number:03d}", f) for f in
+        os.listdir(os.path.join(path_or_dir, f"snapdir_{number:03d}")))
+    data = {}
+    for name in files:
+        with h5py.File(name, "r") as f:
+            for ptype in [k for k in f if k.startswith("PartType")]:
+                for ds in f[ptype]:
+                    data.setdefault(f"{ptype}/{ds}", []).append(f[ptype][ds][...])
+    data = {k: np.concatenate(v) for k, v in data.items()}
+    out = {}
+    for ptype in {k.split("/")[0] for k in data}:
+        order = np.argsort(data[f"{ptype}/ParticleIDs"], kind="stable")
+        out.update({k: v[order] for k, v in data.items() if k.startswith(ptype + "/")})
+    return out
+
+
+def assert_same_snapshots(dir1, dir2, numbers):
+    for k in numbers:
+        a, b = read_by_id(dir1, k), read_by_id(dir2, k)
+        assert sorted(a) == sorted(b)
+        for name in a:
+            assert np.array_equal(a[name], b[name]), f"snapshot {k}: {name} differs (max |diff| " \
+                f"{np.abs(a[name].astype(float) - b[name].astype(float)).max():.3g})"
+
+
+@pytest.fixture(scope="module")
+def plummer_ics(tmp_path_factory):
+    d = tmp_path_factory.mktemp("plummer")
+    ics = d / "plummer.hdf5"
+    gadgetpy("ic", "plummer", "--n", "3000", "--seed", "5", "-o", str(ics))
+    return ics
+
+
+def write_params(path, ics, out, tmax=1.0, dsnap=0.5, nfiles=1):
+    path.write_text(GRAVITY_RUN.format(ics=ics, out=out, tmax=tmax, dsnap=dsnap, nfiles=nfiles))
+    return path
+
+
+def test_gravity_run_on_two_ranks_equals_one_rank(plummer_ics, tmp_path):
+    # hierarchical steps (MaxSizeTimestep 1/16, ErrTolIntAccuracy 0.025 spread a Plummer sphere
+    # over several bins), relative criterion, particles crossing domain edges: every snapshot
+    # of the 2-rank run (written as 2 files) must equal the 1-rank run's, dataset by dataset
+    one = write_params(tmp_path / "one.yml", plummer_ics, tmp_path / "one")
+    two = write_params(tmp_path / "two.yml", plummer_ics, tmp_path / "two", nfiles=2)
+    gadgetpy("run", str(one), "--quiet")
+    r = run_mpi(["-m", "gadgetpy", "run", str(two), "--quiet"], timeout=900)
+    assert r.returncode == 0, r.stderr
+    steps_one = (tmp_path / "one" / "info.txt").read_text().count("Sync-Point")
+    steps_two = (tmp_path / "two" / "info.txt").read_text().count("Sync-Point")
+    assert steps_one == steps_two and steps_one > 16  # more sync points than top-level steps: bins
+    assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
+
+
+def test_two_rank_restart_continues_to_the_same_bits(plummer_ics, tmp_path):
+    full = write_params(tmp_path / "full.yml", plummer_ics, tmp_path / "full")
+    part = write_params(tmp_path / "part.yml", plummer_ics, tmp_path / "part")
+    for args in (["run", str(full), "--quiet"], ["run", str(part), "--quiet", "--steps", "23"],
+                 ["run", str(part), "--quiet", "--restart"]):
+        r = run_mpi(["-m", "gadgetpy", *args], timeout=900)
+        assert r.returncode == 0, r.stderr
+    assert_same_snapshots(tmp_path / "full", tmp_path / "part", [0, 1, 2])
+
+
+EVRARD_RUN = """InitCondFile: {ics}
+OutputDir: {out}
+SnapshotFileBase: snap
+NumFilesPerSnapshot: {nfiles}
+TimeBegin: 0.0
+TimeMax: 0.8
+TimeBetSnapshot: 0.4
+TimeOfFirstSnapshot: 0.0
+MaxSizeTimestep: 0.02
+PERIODIC: false
+GAMMA: 1.6666666666666667
+DesNumNgb: 64
+MaxNumNgbDeviation: 2
+ArtBulkViscConst: 1.0
+CourantFac: 0.15
+TimestepLimiter: 1
+SELFGRAVITY: true
+GravityConstantInternal: 1.0
+TypeOfOpeningCriterion: 1
+ErrTolForceAcc: 0.005
+SofteningComovingClass1: 0.04
+SofteningMaxPhysClass1: 0.04
+SofteningClassOfPartType0: 1
+UnitLength_in_cm: 1.0
+UnitMass_in_g: 1.0
+UnitVelocity_in_cm_per_s: 1.0
+OUTPUT_IN_DOUBLEPRECISION: true
+TimeLimitCPU: 100000
+"""
+
+SEDOV_RUN = """InitCondFile: {ics}
+OutputDir: {out}
+SnapshotFileBase: snap
+NumFilesPerSnapshot: {nfiles}
+TimeBegin: 0.0
+TimeMax: 0.02
+TimeBetSnapshot: 0.01
+MaxSizeTimestep: 0.01
+BoxSize: 1.0
+PERIODIC: true
+GAMMA: 1.6666666666666667
+DesNumNgb: 64
+MaxNumNgbDeviation: 2
+ArtBulkViscConst: 1.0
+CourantFac: 0.15
+TimestepLimiter: 1
+TIMEDEP_ART_VISC: 1
+UnitLength_in_cm: 1.0
+UnitMass_in_g: 1.0
+UnitVelocity_in_cm_per_s: 1.0
+OUTPUT_IN_DOUBLEPRECISION: true
+TimeLimitCPU: 100000
+"""
+
+
+def run_one_and_two(tmp_path, template, ics, **fmt):
+    one = tmp_path / "one.yml"
+    two = tmp_path / "two.yml"
+    one.write_text(template.format(ics=ics, out=tmp_path / "one", nfiles=1, **fmt))
+    two.write_text(template.format(ics=ics, out=tmp_path / "two", nfiles=2, **fmt))
+    gadgetpy("run", str(one), "--quiet")
+    r = run_mpi(["-m", "gadgetpy", "run", str(two), "--quiet"], timeout=900)
+    assert r.returncode == 0, r.stderr
+    steps = [(tmp_path / d / "info.txt").read_text().count("Sync-Point") for d in ("one", "two")]
+    assert steps[0] == steps[1]
+    return steps[0]
+
+
+def test_gravity_sph_run_on_two_ranks_equals_one_rank(tmp_path):
+    # Evrard collapse (gravity + SPH, open boundaries, the limiter on), 3000 particles, > 50 steps:
+    # densities (snapshot 0 holds the first ones), smoothing lengths, energies, positions and
+    # velocities must be the same bits on 2 ranks (ghosts re-requested while h converges, cells
+    # ordered by ID) as on one
+    ics = tmp_path / "evrard.hdf5"
+    gadgetpy("ic", "evrard", "--n", "3000", "-o", str(ics))
+    steps = run_one_and_two(tmp_path, EVRARD_RUN, ics)
+    assert steps >= 50
+    assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
+
+
+def test_periodic_sph_run_on_two_ranks_equals_one_rank(tmp_path):
+    # Sedov blast in a periodic box: ghosts across the periodic faces, the limiter waking the
+    # background, time-dependent viscosity; hierarchical steps (energy contrast 1e6)
+    ics = tmp_path / "sedov.hdf5"
+    gadgetpy("ic", "sedov", "--n", "16", "--ninject", "8", "-o", str(ics))
+    run_one_and_two(tmp_path, SEDOV_RUN, ics)
+    assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
