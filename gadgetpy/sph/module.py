@@ -14,10 +14,13 @@ import numpy as np
 
 from gadgetpy.errors import ParameterError
 from gadgetpy.modules import Module
+from gadgetpy.parallel.comm import comm_of
 from gadgetpy.sph import kernels
 from gadgetpy.sph.density import compute_densities
 from gadgetpy.sph.forces import compute_forces
 from gadgetpy.sph.neighbours import Grid, reach_radius
+
+FIRST_RADIUS = 1.1  # the density loop's first search radius, in units of the guessed h
 
 DENSITY_KEYS = ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh")
 # per-particle state kept between steps (and in restart files): grad-h factor, div v, |curl v|,
@@ -106,6 +109,13 @@ class SPHModule(Module):
         ng = int(p.npart[0])
         self.ng = ng
         self.gas = p.slice(0)
+        self.comm = comm_of(sim)
+        self.ghosts = None
+        if comm_of(sim).size > 1:
+            from gadgetpy.parallel.ghosts import Ghosts
+
+            self.ghosts = Ghosts(comm_of(sim), getattr(sim, "domain", None), sim.boxsize)
+
         for k in STATE_KEYS:
             setattr(self, k, np.zeros(ng))
         self.lag = np.zeros(ng)
@@ -144,45 +154,118 @@ class SPHModule(Module):
         """A first guess from the number density of a coarse grid (the iteration does the rest)."""
         p = sim.particles
         pos = p.pos[self.gas]
-        ng = self.ng
+        comm = comm_of(sim)
+        ng_total = int(comm.sum(self.ng))
+        bounds = self._gas_bounds(sim)
         if sim.boxsize is not None:
             volume = float(np.prod(sim.boxsize))
         else:
-            ext = np.maximum(pos.max(axis=0) - pos.min(axis=0), 1e-300)
-            volume = float(np.prod(ext))
-        h_mean = (3.0 * self.ndes * volume / (4.0 * math.pi * max(ng, 1))) ** (1.0 / 3.0)
-        grid = Grid(pos, sim.boxsize, 2.0 * h_mean, max_cells=max(ng // 16, 1))
-        counts = np.diff(grid.cell_start)
+            volume = float(np.prod(np.maximum(bounds[1] - bounds[0], 1e-300)))
+        h_mean = (3.0 * self.ndes * volume / (4.0 * math.pi * max(ng_total, 1))) ** (1.0 / 3.0)
+        # counts in a coarse grid of all ranks' gas (the same cells on any rank count)
+        grid = Grid(pos, sim.boxsize, 2.0 * h_mean, max_cells=max(ng_total // 16, 1), bounds=bounds)
+        counts = comm.sum(np.diff(grid.cell_start).astype(np.int64))
         cell_volume = float(np.prod(grid.cs))
         n_loc = np.maximum(counts[grid.cell], 1) / cell_volume
-        h = np.empty(ng)
+        h = np.empty(self.ng)
         h[grid.order] = (3.0 * self.ndes / (4.0 * math.pi * n_loc)) ** (1.0 / 3.0)
         return np.maximum(h, self.hmin)
+
+    def _gas_bounds(self, sim):
+        """(lo, hi) of all ranks' gas positions (None in a periodic box)."""
+        if sim.boxsize is not None:
+            return None
+        pos = sim.particles.pos[self.gas]
+        lo = comm_of(sim).min(pos.min(axis=0) if len(pos) else np.full(3, np.inf))
+        hi = comm_of(sim).max(pos.max(axis=0) if len(pos) else np.full(3, -np.inf))
+        if not np.all(np.isfinite(lo)):
+            lo, hi = np.zeros(3), np.ones(3)
+        return lo, hi
 
     def _hmax_allowed(self, sim):
         if sim.boxsize is not None:
             return 8.0 * float(np.max(sim.boxsize))
-        pos = sim.particles.pos[self.gas]
-        return 2.0 * float(np.linalg.norm(pos.max(axis=0) - pos.min(axis=0))) + 1e-300
+        lo, hi = self._gas_bounds(sim)
+        return 2.0 * float(np.linalg.norm(hi - lo)) + 1e-300
 
     # ------------------------------------------------------------------------ loops
-    def _grid(self, sim):
+    def _cell_size(self, sim):
+        """Neighbour-grid cell size: 1.1 x the median h of all ranks' gas, from a histogram of
+        log2 h in steps of 2^(1/8) (integer counts: the same cells on any rank count)."""
+        h = sim.particles.hsml
+        q = np.floor(8.0 * np.log2(np.maximum(h, 1e-300))).astype(np.int64) if len(h) else np.zeros(0, np.int64)
+        lo = int(comm_of(sim).min(int(q.min()) if len(q) else 1 << 40))
+        hi = int(comm_of(sim).max(int(q.max()) if len(q) else -(1 << 40)))
+        if lo > hi:
+            return 1.0
+        counts = comm_of(sim).sum(np.bincount(q - lo, minlength=hi - lo + 1).astype(np.int64))
+        k = int(np.searchsorted(np.cumsum(counts), (int(counts.sum()) + 1) // 2)) + lo
+        return 1.1 * 2.0 ** ((k + 0.5) / 8.0)
+
+    def _grid(self, sim, pos=None, ids=None):
         p = sim.particles
-        cs = 1.1 * float(np.median(p.hsml)) if self.ng else 1.0
-        return Grid(p.pos[self.gas], sim.boxsize, cs)
+        if pos is None:
+            pos, ids = p.pos[self.gas], p.ids[self.gas]
+        bounds = self._gas_bounds(sim)
+        max_cells = max(8 * int(comm_of(sim).sum(self.ng)), 64)
+        return Grid(pos, sim.boxsize, self.cell_size, max_cells=max_cells, ids=ids, bounds=bounds)
 
     def _density(self, sim, mask, vpred, grid=None, weight=None):
         p = sim.particles
-        grid = grid if grid is not None else self._grid(sim)
+        self.cell_size = self._cell_size(sim)
         out = {"h": p.hsml, "rho": p.rho, "f": self.f, "divv": self.divv, "curl": self.curl,
                "nngb": self.nngb}
         if weight is not None:
             out.update({"y": self.y, "dydh": self.dydh, "dndh": self.dndh})
+        if self.ghosts is not None:
+            return self._density_with_ghosts(sim, mask, vpred, weight, out)
+        grid = grid if grid is not None else self._grid(sim)
         rounds = compute_densities(grid, vpred, p.mass[self.gas], weight, mask, p.hsml.copy(), out, self.kid,
                                    self.ndes, self.dev, self.hmin, self.bias, p.ids[self.gas],
-                                   self._hmax_allowed(sim), want_y=weight is not None)
+                                   self._hmax_allowed(sim), want_y=weight is not None, first_radius=FIRST_RADIUS)
         self.stats["density_rounds"] += rounds
         return grid
+
+    def _density_with_ghosts(self, sim, mask, vpred, weight, out):
+        """The density loop on several ranks: own gas plus ghosts within the reach of the targets;
+        targets whose search went beyond the layer they had run again with a wider one (see
+        gadgetpy.parallel.ghosts)."""
+        p = sim.particles
+        g = self.gas
+        pos = p.pos[g]
+        hguess = p.hsml.copy()
+        reach_had = np.maximum(FIRST_RADIUS * np.maximum(hguess, self.hmin), self.hmin * (1.0 + 1e-12))
+        todo = mask.copy()
+        w = np.ones(self.ng) if weight is None else weight
+        hmax_allowed = self._hmax_allowed(sim)
+        while True:
+            leaf = self.ghosts.describe(pos, todo, reach_had)
+            self.ghosts.select(pos)
+            gpos, gvel, gmass, gw, gids = self.ghosts.send(pos, vpred, p.mass[g], w, p.ids[g])
+            n_ext = self.ng + len(gids)
+            ext_ids = np.concatenate((p.ids[g], gids))
+            grid = self._grid(sim, np.concatenate((pos, gpos)), ext_ids)
+            ext_mask = np.zeros(n_ext, dtype=np.bool_)
+            ext_mask[: self.ng] = todo
+            reach = np.zeros(self.ng)
+            out_round = dict(out, reach=reach)
+            rounds = compute_densities(grid, np.concatenate((vpred, gvel)), np.concatenate((p.mass[g], gmass)),
+                                       None if weight is None else np.concatenate((w, gw)), ext_mask,
+                                       np.concatenate((hguess, np.zeros(len(gids)))), out_round, self.kid, self.ndes,
+                                       self.dev, self.hmin, self.bias, ext_ids, hmax_allowed,
+                                       want_y=weight is not None, first_radius=FIRST_RADIUS)
+            self.stats["density_rounds"] += rounds
+            # the layer of each top leaf reached as far as the largest first radius of its targets
+            layer = np.zeros(len(self.domain_top()))
+            np.maximum.at(layer, leaf[todo], reach_had[todo])
+            again, anyone = self.ghosts.widen(np.where(todo, reach, 0.0), layer[leaf])
+            if not anyone:
+                return None
+            todo = again
+            reach_had = np.where(again, 1.26 * reach, reach_had)
+
+    def domain_top(self):
+        return self.ghosts.domain.top_key
 
     def _rho_eff(self, entropy):
         """Pressure-entropy SPH: the density of the equation of state, y / A^(1/gamma) (Hopkins 2013)."""
@@ -219,11 +302,9 @@ class SPHModule(Module):
         return act, mask
 
     def compute_forces(self, sim, active):
-        if self.ng == 0:
-            return
         p = sim.particles
         act, mask = self._gas_active(sim, active)
-        if act.size == 0:
+        if comm_of(sim).sum(act.size) == 0:  # (collective: ranks without active gas take part too)
             return
         g = self.gas
         vpred = p.vel_pred[g] if p.has("vel_pred") else p.vel[g]
@@ -254,17 +335,52 @@ class SPHModule(Module):
             bal = np.ones(self.ng)
         avisc = alpha * bal
         u_pred = pres / (rho_eos * (self.gamma - 1.0)) if not self.isothermal else p.u
-        hcell = grid.cell_max(h[grid.order])
-        crad = reach_radius(hcell, grid.cell_start, grid.nc, grid.cs, grid.periodic)
-        acc, dvisc, dcond, vsig, nngb = compute_forces(grid, hcell, crad, vpred, p.mass[g], h, rho, pterm, csnd,
-                                                      avisc, u_pred, pres, mask, self.kid, self.cond_alpha,
-                                                      self.cond_mode, xw, cpe)
+        acc, dvisc, dcond, vsig, nngb = self._force_loop(sim, grid, mask, vpred, p.mass[g], h, rho, pterm, csnd,
+                                                         avisc, u_pred, pres, xw, cpe)
         p.acc[g.start + act] += acc[act]
         self.vsig[act] = vsig[act]
         if not self.isothermal:
             p.dAdt[act] = (self.gamma - 1.0) / rho_eos[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
         self.stats["interactions"] += float(nngb[act].sum())
         self.stats["updates"] += int(act.size)
+
+    def _force_loop(self, sim, grid, mask, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, xw, cpe):
+        """forces.compute_forces on the own gas, plus (several ranks) the ghosts within
+        max(h_i, h_j) of the targets, with their values of this step."""
+        n = self.ng
+        if self.ghosts is not None:
+            p = sim.particles
+            pos = p.pos[self.gas]
+            self.ghosts.describe(pos, mask, h)
+            self.ghosts.select(pos, h)
+            pe = xw is not None
+            extra = (xw, cpe) if pe else ()
+            got = self.ghosts.send(pos, p.ids[self.gas], vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, *extra)
+            cat = [np.concatenate((a, b)) for a, b in zip((pos, p.ids[self.gas], vpred, mass, h, rho, pterm, csnd,
+                                                          avisc, u_pred, pres, *extra), got)]
+            pos_x, ids_x, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres = cat[:11]
+            if pe:
+                xw, cpe = cat[11:]
+            grid = self._grid(sim, pos_x, ids_x)
+            mask = np.concatenate((mask, np.zeros(len(ids_x) - n, dtype=np.bool_)))
+        hcell = grid.cell_max(h[grid.order])
+        crad = reach_radius(hcell, grid.cell_start, grid.nc, grid.cs, grid.periodic)
+        out = compute_forces(grid, hcell, crad, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, mask, self.kid,
+                             self.cond_alpha, self.cond_mode, xw, cpe)
+        return tuple(a[:n] for a in out)
+
+    def local_arrays(self):
+        names = list(STATE_KEYS) + ["lag"]
+        return {k: (getattr(self, k), "gas") for k in names}
+
+    def set_local_arrays(self, sim, arrays):
+        super().set_local_arrays(sim, arrays)
+        p = sim.particles
+        self.ng = int(p.npart[0])
+        self.gas = p.slice(0)
+
+    def work(self):
+        return None
 
     def _predicted_entropy(self, sim):
         p = sim.particles
