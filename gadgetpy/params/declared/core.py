@@ -19,6 +19,9 @@ declare(
     Param("NumFilesPerSnapshot", int, 1, "", "files per snapshot (several: snapdir_NNN/)", CORE, minimum=1),
     Param("MaxFilesWithConcurrentIO", int, 0, "", "snapshot files written at the same time under MPI (0: all "
           "NumFilesPerSnapshot at once)", CORE, minimum=0),
+    Param("RandomSeed", int, 42, "", "seed of every stochastic decision (star formation, winds, black holes); the "
+          "numbers are a function of (seed, particle ID, step), the same on any number of MPI ranks "
+          "(gadgetpy.random)", CORE, minimum=0),
     Param("InitCondGenerator", str, "", "", "gadgetpy extension: 'SCENE [options]' of 'gadgetpy ic' that "
           "makes InitCondFile when that file does not exist yet", CORE),
     # --- times
