@@ -202,3 +202,35 @@ def test_periodic_sph_run_on_two_ranks_equals_one_rank(tmp_path):
     gadgetpy("ic", "sedov", "--n", "16", "--ninject", "8", "-o", str(ics))
     run_one_and_two(tmp_path, SEDOV_RUN, ics)
     assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
+
+
+def test_on_the_fly_fof_on_two_ranks_equals_one_rank(tmp_path):
+    # clumps (one across the box corner, so across domains) in a background, ballistic, FOF with
+    # every snapshot: the 2-rank catalogues (the finder runs on rank 0 over the gathered
+    # particles) equal the 1-rank ones, dataset by dataset
+    from testutils import write_hdf5_ics_independently, write_params
+
+    rng = np.random.default_rng(5)
+    centres = np.array([[0.2, 0.2, 0.2], [0.7, 0.4, 0.9], [0.999, 0.5, 0.001]])
+    pos = np.vstack([np.mod(c + rng.normal(0, 0.002, (50, 3)), 1.0) for c in centres] + [rng.uniform(0, 1, (200, 3))])
+    n = len(pos)
+    ids = np.arange(1, n + 1, dtype=np.uint64)
+    write_hdf5_ics_independently(tmp_path / "ics.hdf5", {1: {"Coordinates": pos, "Velocities": np.zeros((n, 3)),
+                                                             "ParticleIDs": ids}}, mass_table=[0, 1, 0, 0, 0, 0],
+                                 box=1.0)
+    for name, launcher in (("one", gadgetpy), ("two", None)):
+        params = write_params(tmp_path / f"{name}.yml", InitCondFile=str(tmp_path / "ics.hdf5"),
+                              OutputDir=str(tmp_path / name), TimeBegin=0.0, TimeMax=1.0, TimeBetSnapshot=0.5,
+                              MaxSizeTimestep=0.5, BoxSize=1.0, PERIODIC=True, FOF=True, FOF_GROUP_MIN_LEN=20)
+        if launcher:
+            launcher("run", str(params), "--quiet")
+        else:
+            r = run_mpi(["-m", "gadgetpy", "run", str(params), "--quiet"], timeout=600)
+            assert r.returncode == 0, r.stderr
+    for number in range(3):
+        with h5py.File(tmp_path / "one" / f"fof_tab_{number:03d}.hdf5", "r") as a, \
+                h5py.File(tmp_path / "two" / f"fof_tab_{number:03d}.hdf5", "r") as b:
+            assert list(a["Group/GroupLen"][...]) == [50, 50, 50]
+            for group in ("Group", "IDs"):
+                for ds in a[group]:
+                    assert np.array_equal(a[group][ds][...], b[group][ds][...]), f"{group}/{ds}"
