@@ -6,9 +6,11 @@ a0 to a1 the leapfrog uses
 
     drift:          x += p * int dt / a^2      = int da / (a^3 H)
     gravity kick:   p += g * int dt / a        = int da / (a^2 H)
-    hydro kick:          int dt / a^(3 gamma - 2) ... (for the SPH equations in comoving form)
+    hydro kick:     p += h * int dt / a^(3 (gamma - 1)) = int da / (a^(3 gamma - 2) H)
 
-with g the acceleration computed from comoving positions. Snapshots store sqrt(a) dx/dt =
+with g the acceleration computed from comoving positions and h the SPH acceleration computed
+from comoving positions, comoving densities and the comoving pressure A rho_comoving^gamma
+(gadgetpy/sph/module.py derives it). Snapshots store sqrt(a) dx/dt =
 p / a^1.5 (GADGET's convention). The integrals are done with fixed-order Gauss-Legendre
 quadrature in ln a, which is exact to round-off on the short intervals of a step and gives the
 same bits every time.

@@ -7,8 +7,9 @@ as in GADGET. Kick-drift-kick leapfrog: active particles get the second half kic
 that ends and the first half kick of the next; everybody is drifted to every sync point.
 
 Non-comoving runs: drift and kick factors are the time intervals. Comoving runs (time variable
-ln a): drift = int dt / a^2 and gravity kick = int dt / a (gadgetpy.cosmology); timestep limits
-that modules give in physical time are turned into d ln a = H(a) dt.
+ln a): drift = int dt / a^2, gravity kick = int dt / a and hydro kick = int dt / a^(3 (gamma - 1))
+(gadgetpy.cosmology); timestep limits that modules give in physical time are turned into
+d ln a = H(a) dt.
 """
 import math
 
@@ -32,15 +33,18 @@ class Integrator:
         return cls(timeline, max_ticks, cosmology)
 
     # ------------------------------------------------------------------- factors
-    def _factor(self, kind, ti0, ti1):
+    def _factor(self, kind, ti0, ti1, gamma=None):
         if not self.comoving:
             return (ti1 - ti0) * self.timeline.interval
-        key = (kind, ti0, ti1)
+        key = (kind, gamma, ti0, ti1)
         value = self._cache.get(key)
         if value is None:
             a0, a1 = self.timeline.time(ti0), self.timeline.time(ti1)
             c = self.cosmology
-            value = {"drift": c.drift_factor, "kick": c.gravkick_factor, "time": c.cosmic_time}[kind](a0, a1)
+            if kind == "hydrokick":
+                value = c.hydrokick_factor(a0, a1, gamma)
+            else:
+                value = {"drift": c.drift_factor, "kick": c.gravkick_factor, "time": c.cosmic_time}[kind](a0, a1)
             if len(self._cache) > 100_000:
                 self._cache.clear()
             self._cache[key] = value
@@ -54,21 +58,59 @@ class Integrator:
         """Multiplies the acceleration in a kick from ti0 to ti1 (signed: ti1 < ti0 kicks back)."""
         return self._factor("kick", ti0, ti1)
 
+    def hydrokick_factor(self, ti0, ti1, gamma):
+        """Multiplies the comoving hydrodynamical acceleration (the SPH force of comoving
+        positions, densities and pressures P = A rho_comoving^gamma) in a kick from ti0 to ti1:
+        int dt / a^(3 (gamma - 1)) (GADGET-2's get_hydrokick_factor); the time interval in
+        non-comoving runs."""
+        return self._factor("hydrokick", ti0, ti1, float(gamma))
+
     def time_interval(self, ti0, ti1):
         """Physical (cosmic) time from ti0 to ti1."""
         return self._factor("time", ti0, ti1)
 
-    def per_particle(self, kind, ti0, ti1):
-        """Factors for arrays of start and end ticks (computed once per distinct pair)."""
+    def per_particle(self, kind, ti0, ti1, gamma=None):
+        """Factors for arrays of start and end ticks (computed once per distinct pair); kind is
+        "drift", "kick", "time" or "hydrokick" (which needs gamma)."""
         ti0 = np.asarray(ti0, dtype=np.int64)
         ti1 = np.asarray(ti1, dtype=np.int64)
+        if kind == "hydrokick":
+            gamma = float(gamma)
         if len(ti0) and ti0.min() == ti0.max() and ti1.min() == ti1.max():  # one bin: the common case
-            return np.full(len(ti0), self._factor(kind, int(ti0[0]), int(ti1[0])))
+            return np.full(len(ti0), self._factor(kind, int(ti0[0]), int(ti1[0]), gamma))
         # a distinct pair of ticks is one integer: ticks are below 2^30, so ti0 * 2^31 + ti1 < 2^62
         keys, inverse = np.unique(ti0 * (1 << 31) + ti1, return_inverse=True)
-        values = np.array([self._factor(kind, int(k >> 31), int(k & ((1 << 31) - 1))) for k in keys],
+        values = np.array([self._factor(kind, int(k >> 31), int(k & ((1 << 31) - 1)), gamma) for k in keys],
                           dtype=np.float64)
         return values[inverse]
+
+    def ticks_after(self, ti0, dt):
+        """End ticks ti1 of intervals that begin at ``ti0`` (int array) and last the physical time
+        ``dt`` (signed array; dt = time_interval(ti0, ti1) as the core hands it to Module.kick and
+        Module.drift). Comoving runs: Newton's method on ln a with d t / d ln a = 1 / H(a), then the
+        nearest tick: an interval of the timeline spans >= 1 tick = (ln a_max - ln a_begin) / 2^29,
+        and the iteration is exact to ~1e-15 in ln a, so the rounding recovers the ticks exactly."""
+        ti0 = np.asarray(ti0, dtype=np.int64)
+        dt = np.asarray(dt, dtype=np.float64)
+        interval = self.timeline.interval
+        if not self.comoving:
+            return ti0 + np.rint(dt / interval).astype(np.int64)
+        keys, inverse = np.unique(np.stack([ti0.astype(np.float64), dt]), axis=1, return_inverse=True)
+        c = self.cosmology
+        ends = np.empty(keys.shape[1], dtype=np.int64)
+        for k in range(keys.shape[1]):
+            t0, d = int(keys[0, k]), float(keys[1, k])
+            a0 = self.timeline.time(t0)
+            x0 = math.log(a0)
+            x = x0 + float(c.H(a0)) * d
+            for _ in range(50 if d != 0.0 else 0):
+                a1 = math.exp(x)
+                step = (c.cosmic_time(a0, a1) - d) * float(c.H(a1))
+                x -= step
+                if abs(step) < 1e-3 * interval:
+                    break
+            ends[k] = t0 + int(round((x - x0) / interval))
+        return ends[inverse.ravel()].reshape(ti0.shape)
 
     # ------------------------------------------------------------------- bins
     def ticks_for(self, dt, ti_now, a=1.0):

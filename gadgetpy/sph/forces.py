@@ -45,7 +45,7 @@ from gadgetpy.sph.neighbours import alloc_buffers, gather_cells
 
 @njit(cache=True, parallel=True)
 def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h, rho, pterm,
-               csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe,
+               csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu,
                ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
@@ -102,7 +102,8 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
                     dx = xi - bx[k]
                     dy = yi - by[k]
                     dz = zi - bz[k]
-                    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+                    r2 = dx * dx + dy * dy + dz * dz
+                    r = math.sqrt(r2)
                     rinv = 1.0 / r
                     hj = h[j]
                     hjinv = 1.0 / hj
@@ -111,8 +112,9 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
                     ux = vxi - vx[j]
                     uy = vyi - vy[j]
                     uz = vzi - vz[j]
-                    vdotr = dx * ux + dy * uy + dz * uz
-                    wij = min(vdotr, 0.0) * rinv
+                    # comoving runs: with the Hubble flow (a^2 H r^2), in GADGET-2's scaled units
+                    vdotr = dx * ux + dy * uy + dz * uz + hubble_a2 * r2
+                    wij = min(vdotr, 0.0) * rinv * fac_mu
                     vsig = ci + csnd[j] - 3.0 * wij
                     vmax = max(vmax, vsig)
                     rhoij = 0.5 * (rhoi + rho[j])
@@ -134,7 +136,7 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
                         if cond_mode == 0:
                             vsu = math.sqrt(abs(pri - pres[j]) / rhoij)
                         else:
-                            vsu = abs(vdotr) * rinv
+                            vsu = abs(vdotr) * rinv * fac_mu
                         scond += mj * cond_alpha * vsu * (ui - u[j]) / rhoij * dwbar
                 ax[i] = sx
                 ay[i] = sy
@@ -146,12 +148,15 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, v
 
 
 def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha,
-                   cond_mode, xw=None, cpe=None):
+                   cond_mode, xw=None, cpe=None, hubble_a2=0.0, fac_mu=1.0):
     """Accelerations, viscous and conductive du/dt and the maximum signal velocity of the active
     (bool mask, original order) particles. Density-entropy SPH: pterm = f P / rho^2. Pressure-
     entropy SPH (xw and cpe given): pterm = y^(gamma-2), xw = m A^(1/gamma), cpe = the grad-h
     coefficient c_i of the module docstring. Returns (acc (N,3), dudt_visc, dudt_cond, vsigmax, nngb)
-    in original order (zeros for inactive particles)."""
+    in original order (zeros for inactive particles). Comoving runs (positions comoving, ``vel`` the
+    canonical momentum a^2 dx/dt, comoving rho and pressure): hubble_a2 = a^2 H(a), fac_mu =
+    a^(3 (gamma - 1) / 2) / a and csnd = sqrt(gamma P / rho) of the comoving P and rho (see
+    module.py); the defaults are the non-comoving equations, bit for bit."""
     order = grid.order
     n = order.size
     s_active = active[order].copy()
@@ -171,7 +176,8 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
     force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
                grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
                np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], s["rho"], s["pterm"], s["csnd"], s["avisc"],
-               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"], out[0],
+               s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"],
+               float(hubble_a2), float(fac_mu), out[0],
                out[1], out[2], out[3], out[4], out[5], nngb, get_num_threads())
     acc = np.zeros((n, 3))
     res = [np.zeros(n) for _ in range(3)]

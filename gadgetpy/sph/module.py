@@ -7,6 +7,42 @@ InternalEnergy are GADGET's. Between kicks, A and v are predicted at the current
 does (A_pred = A + dA/dt (t - t_A), v_pred = v + a (t - t_v)); the module keeps the per-particle
 lag t - t_A itself (kick: lag -= dt, drift: lag += dt), which holds for hierarchical steps too.
 See density.py and forces.py for the equations.
+
+Comoving integration (ComovingIntegrationOn; GADGET-2's form, Springel 2005 sect. 3, hydra.c and
+timestep.c). Positions x and smoothing lengths h are comoving, the velocity variable is the
+canonical momentum p = a^2 dx/dt, densities rho are comoving (rho_phys = rho / a^3), the entropic
+function A is the physical one (P_phys = A rho_phys^gamma), which adiabatic expansion leaves
+unchanged. With the comoving pressure P = A rho^gamma = a^(3 gamma) P_phys, the physical equation
+of motion d(a^2 dx/dt)/dt = -grad_x P_phys / rho_phys becomes
+
+    dp/dt = a^(-3 (gamma - 1)) * h,   h = -grad_x P / rho (the SPH force of comoving x, rho, P)
+
+so h is kicked with the hydro factor int dt / a^(3 (gamma - 1)) (integrator.hydrokick_factor),
+gravity with int dt / a. Viscosity: the physical pair velocity along x_ij is
+w = (p_ij . x_ij + a^2 H r^2) / (a r) (Hubble flow included), and the loop works in GADGET-2's
+scaled velocities c = sqrt(gamma P / rho) = a^(3 (gamma - 1) / 2) c_phys, mu = a^(3 (gamma - 1) / 2) w
+(fac_mu = a^(3 (gamma - 1) / 2) / a times (p_ij . x_ij + a^2 H r^2) / r), which puts the same
+a^(-3 (gamma - 1)) in front of the viscous acceleration. Heating: du_phys/dt = a^(-2 - 3 (gamma - 1))
+times the loop's sum (1/2) sum_j m_j Pi_ij (p_ij . x_ij + a^2 H r^2) W'_ij / r, hence
+
+    dA/dt = (gamma - 1) / rho^(gamma - 1) * a^-2 * that sum        (physical time)
+    (conduction: a^(-1 - 3 (gamma - 1) / 2) times its sum, the same conversions).
+
+Timesteps (physical, turned into d ln a by the integrator), GADGET-2's timestep.c factors:
+Courant 2 CourantFac a h / (a^(-3 (gamma - 1) / 2) v_sig), the kinematic step with the physical
+acceleration g / a^2 + h / a^(3 gamma - 2), the smoothing-length step 3 CourantFac / |div_x p / a^2|
+(the comoving h changes at that rate). The Balsara switch compares div_x p and curl_x p with
+1e-4 c / (h fac_mu), GADGET-2's. Snapshot InternalEnergy is physical, u = A rho_phys^(gamma - 1) /
+(gamma - 1); Density is comoving, as GADGET writes them.
+
+The kicks: the core kicks the velocities with ``particles.acc`` times the gravity factor; for a gas
+particle the module puts g + s h there with s = a^-(3 gamma - 4) at the force time (so that
+acc / a^2 is the physical acceleration every timestep criterion wants) and adds h (K_hydro - s K_grav)
+in its own kick (and the same to the predicted velocity in its drift), which makes the kick
+exactly g K_grav + h K_hydro, as GADGET-2's. Module.kick and Module.drift are handed the
+physical duration only; the module keeps the tick at which each gas velocity was last kicked
+(and the tick of the last drift) and recovers the end tick from the duration
+(integrator.ticks_after), so no change to the core's step loop is needed.
 """
 import math
 
@@ -49,12 +85,7 @@ class SPHModule(Module):
 
     def __init__(self, sim):
         p = sim.params
-        if p["ComovingIntegrationOn"]:
-            # the comoving form (a-factors of the SPH equations, GADGET-2's hydro kick) is not
-            # written yet: refuse rather than evolve the gas with the wrong equations
-            raise ParameterError(f"{sim.source}: ComovingIntegrationOn = 1 with gas: SPH in comoving coordinates is "
-                                 "not in this version of gadgetpy yet (set HydrodynamicsOn: 0 to move the gas as "
-                                 "collisionless particles)")
+        self.comoving = bool(p["ComovingIntegrationOn"])
         self.kid = choose_kernel(p)
         ndes = p["DesNumNgb"]
         self.ndes = float(ndes) if ndes is not None else float(kernels.DEFAULT_NGB[self.kid])
@@ -115,11 +146,17 @@ class SPHModule(Module):
             from gadgetpy.parallel.ghosts import Ghosts
 
             self.ghosts = Ghosts(comm_of(sim), getattr(sim, "domain", None), sim.boxsize)
-
         for k in STATE_KEYS:
             setattr(self, k, np.zeros(ng))
         self.lag = np.zeros(ng)
         self.hmin = self._hmin(sim)
+        if self.comoving:
+            # the comoving SPH acceleration h and its scale s (see the module docstring), the tick
+            # of each gas velocity's last kick and of the last drift
+            self.hacc = np.zeros((ng, 3))
+            self.hscale = np.ones(ng)
+            self.ti_vel = np.full(ng, int(sim.ti), dtype=np.int64)
+            self.ti_drift = int(sim.ti)
         if resumed:
             return
         if self.timedep:
@@ -127,16 +164,17 @@ class SPHModule(Module):
         p.hsml[:] = self._initial_h(sim)
         mask = np.ones(ng, dtype=np.bool_)
         self._density(sim, mask, p.vel[self.gas])
+        a3inv = self._a3inv(sim.time.a)  # u is physical, rho comoving
         if self.isothermal:
             p.entropy[:] = p.u
         else:
-            p.entropy[:] = (self.gamma - 1.0) * p.u / p.rho ** (self.gamma - 1.0)
+            p.entropy[:] = (self.gamma - 1.0) * p.u / (p.rho * a3inv) ** (self.gamma - 1.0)
         if self.pressure_entropy:
             # A and the pressure-weighted density y / A^(1/gamma) depend on each other: fixed-point
             # iterations from the kernel density's A (each a density pass with h kept)
             for _ in range(PE_INIT_ITERATIONS):
                 self._density(sim, mask, p.vel[self.gas], weight=p.entropy ** (1.0 / self.gamma))
-                p.entropy[:] = (self.gamma - 1.0) * p.u / self._rho_eff(p.entropy) ** (self.gamma - 1.0)
+                p.entropy[:] = (self.gamma - 1.0) * p.u / (self._rho_eff(p.entropy) * a3inv) ** (self.gamma - 1.0)
             self._density(sim, mask, p.vel[self.gas], weight=p.entropy ** (1.0 / self.gamma))
         p.dAdt[:] = 0.0
         self._set_u(sim, np.arange(ng))
@@ -277,14 +315,31 @@ class SPHModule(Module):
         rho = sim.particles.rho
         return entropy * rho ** self.gamma
 
-    def _set_u(self, sim, idx):
-        """u = A_pred rho^(gamma-1) / (gamma-1) with A predicted at the current time, so that the
-        energy log and snapshots (written after the first half kick) see synchronised values."""
+    def _a3inv(self, a):
+        """rho_phys / rho of the scale factor a (1 in non-comoving runs)."""
+        return 1.0 / a**3 if self.comoving else 1.0
+
+    def _cosmo_factors(self, sim):
+        """a, a^2 H(a), fac_mu = a^(3 (gamma - 1) / 2) / a, fac3 = a^(-3 (gamma - 1) / 2) (scaled to
+        physical velocities) and s = a^-(3 gamma - 4) (see the module docstring) at the current time."""
+        if not self.comoving:
+            return 1.0, 0.0, 1.0, 1.0, 1.0
+        a = float(sim.time.a)
+        g1 = self.gamma - 1.0
+        hubble = float(sim.integrator.cosmology.H(a))
+        return a, a * a * hubble, a ** (1.5 * g1) / a, a ** (-1.5 * g1), a ** -(3.0 * self.gamma - 4.0)
+
+    def _set_u(self, sim, idx, a_now=None):
+        """u = A_pred rho_phys^(gamma-1) / (gamma-1) with A predicted at the current time (scale
+        factor a_now, default sim.time.a), so that the energy log and snapshots (written after the
+        first half kick) see synchronised values; physical in comoving runs, as GADGET's."""
         p = sim.particles
         if self.isothermal:
             return
         a = np.maximum(p.entropy[idx] + p.dAdt[idx] * self.lag[idx], 0.5 * p.entropy[idx])
         rho = self.y[idx] / a ** (1.0 / self.gamma) if self.pressure_entropy else p.rho[idx]
+        if self.comoving:
+            rho = rho * self._a3inv(sim.time.a if a_now is None else a_now)
         p.u[idx] = a * rho ** (self.gamma - 1.0) / (self.gamma - 1.0)
 
     def _gas_active_aligned(self, sim, active):
@@ -328,23 +383,37 @@ class SPHModule(Module):
             xw = cpe = None
             pterm = self.f * pres / rho**2
         alpha = p.alpha if self.timedep else np.full(self.ng, self.alpha_visc)
+        a_now, hubble_a2, fac_mu, fac3, scale = self._cosmo_factors(sim)
         if self.balsara:
             adiv = np.abs(self.divv)
-            bal = adiv / (adiv + self.curl + 1e-4 * csnd / h)
+            bal = adiv / (adiv + self.curl + 1e-4 * csnd / h / fac_mu) if self.comoving else \
+                adiv / (adiv + self.curl + 1e-4 * csnd / h)
         else:
             bal = np.ones(self.ng)
         avisc = alpha * bal
         u_pred = pres / (rho_eos * (self.gamma - 1.0)) if not self.isothermal else p.u
         acc, dvisc, dcond, vsig, nngb = self._force_loop(sim, grid, mask, vpred, p.mass[g], h, rho, pterm, csnd,
-                                                         avisc, u_pred, pres, xw, cpe)
-        p.acc[g.start + act] += acc[act]
+                                                         avisc, u_pred, pres, xw, cpe, hubble_a2, fac_mu)
         self.vsig[act] = vsig[act]
-        if not self.isothermal:
-            p.dAdt[act] = (self.gamma - 1.0) / rho_eos[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
+        if self.comoving:
+            # acc holds g + s h for the core's gravity kick and the timestep criteria; kick() adds
+            # the rest of GADGET-2's hydro kick (module docstring)
+            p.acc[g.start + act] += scale * acc[act]
+            self.hacc[act] = acc[act]
+            self.hscale[act] = scale
+            if not self.isothermal:
+                g1 = self.gamma - 1.0
+                p.dAdt[act] = g1 / rho_eos[act] ** g1 * (dvisc[act] / a_now**2
+                                                         + dcond[act] * a_now ** (-1.0 - 1.5 * g1))
+        else:
+            p.acc[g.start + act] += acc[act]
+            if not self.isothermal:
+                p.dAdt[act] = (self.gamma - 1.0) / rho_eos[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
         self.stats["interactions"] += float(nngb[act].sum())
         self.stats["updates"] += int(act.size)
 
-    def _force_loop(self, sim, grid, mask, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, xw, cpe):
+    def _force_loop(self, sim, grid, mask, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, xw, cpe,
+                    hubble_a2, fac_mu):
         """forces.compute_forces on the own gas, plus (several ranks) the ghosts within
         max(h_i, h_j) of the targets, with their values of this step."""
         n = self.ng
@@ -366,11 +435,13 @@ class SPHModule(Module):
         hcell = grid.cell_max(h[grid.order])
         crad = reach_radius(hcell, grid.cell_start, grid.nc, grid.cs, grid.periodic)
         out = compute_forces(grid, hcell, crad, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, mask, self.kid,
-                             self.cond_alpha, self.cond_mode, xw, cpe)
+                             self.cond_alpha, self.cond_mode, xw, cpe, hubble_a2, fac_mu)
         return tuple(a[:n] for a in out)
 
     def local_arrays(self):
         names = list(STATE_KEYS) + ["lag"]
+        if self.comoving:
+            names += ["hacc", "hscale", "ti_vel"]
         return {k: (getattr(self, k), "gas") for k in names}
 
     def set_local_arrays(self, sim, arrays):
@@ -394,6 +465,8 @@ class SPHModule(Module):
         p = sim.particles
         act, sel = self._gas_active_aligned(sim, active)
         dt = np.broadcast_to(np.asarray(dt, dtype=np.float64), (len(active),))[sel]
+        if self.comoving and act.size:
+            self._kick_hydro(sim, act, dt, p.vel)
         if not self.isothermal:
             a = p.entropy[act]
             da = p.dAdt[act] * dt
@@ -401,16 +474,31 @@ class SPHModule(Module):
             # a negative dt (the limiter taking back part of a kick) is applied as it is
             a = np.where((da > -0.5 * a) | (dt < 0), a + da, 0.5 * a)
             if self.u_min > 0:
+                a3inv = self._a3inv(sim.time.a)  # u_min is physical
                 if self.pressure_entropy:  # u = A^(1/gamma) y^(gamma-1) / (gamma-1)
-                    a_min = ((self.gamma - 1.0) * self.u_min / self.y[act] ** (self.gamma - 1.0)) ** self.gamma
+                    a_min = ((self.gamma - 1.0) * self.u_min / (self.y[act] * a3inv) ** (self.gamma - 1.0)) ** self.gamma
                 else:
-                    a_min = (self.gamma - 1.0) * self.u_min / p.rho[act] ** (self.gamma - 1.0)
+                    a_min = (self.gamma - 1.0) * self.u_min / (p.rho[act] * a3inv) ** (self.gamma - 1.0)
                 a = np.maximum(a, a_min)
             p.entropy[act] = a
         if self.timedep:
             self._kick_alpha(sim, act, dt)
         self.lag[act] -= dt
         self._set_u(sim, act)
+
+    def _kick_hydro(self, sim, act, dt, vel, ti0=None):
+        """Comoving runs: add h (K_hydro - s K_grav) to ``vel`` of the gas particles ``act`` over the
+        interval of physical length dt that begins at their last kick (or at ti0); returns the
+        end ticks."""
+        integ = sim.integrator
+        t0 = self.ti_vel[act] if ti0 is None else np.full(act.size, ti0, dtype=np.int64)
+        t1 = integ.ticks_after(t0, dt)
+        k_hydro = integ.per_particle("hydrokick", t0, t1, self.gamma)
+        k_grav = integ.per_particle("kick", t0, t1)
+        vel[self.gas.start + act] += self.hacc[act] * (k_hydro - self.hscale[act] * k_grav)[:, None]
+        if ti0 is None:
+            self.ti_vel[act] = t1
+        return t1
 
     def _kick_alpha(self, sim, act, dt):
         """d alpha/dt = -(alpha - alpha_min) / tau + S (alpha_max - alpha), S = max(-div v, 0),
@@ -419,8 +507,14 @@ class SPHModule(Module):
         p = sim.particles
         h = p.hsml[act]
         c = np.maximum(self.csnd[act], 1e-300)
+        divv = self.divv[act]
+        if self.comoving:  # physical c, h and div v (with the Hubble flow 3 H)
+            a, hubble_a2, _, fac3, _ = self._cosmo_factors(sim)
+            c = c * fac3
+            h = h * a
+            divv = divv / a**2 + 3.0 * hubble_a2 / a**2
         inv_tau = 2.0 * self.decay * c / h
-        s = np.maximum(-self.divv[act], 0.0)
+        s = np.maximum(-divv, 0.0)
         a = p.alpha[act]
         dt = np.maximum(dt, 0.0)  # a taken-back kick leaves alpha alone
         a_new = (a + dt * (inv_tau * self.alpha_min + s * self.alpha_visc)) / (1.0 + dt * (inv_tau + s))
@@ -431,13 +525,26 @@ class SPHModule(Module):
             return
         p = sim.particles
         self.lag += dt
+        a_end = None
+        if self.comoving:
+            # the drift began at the last drift's end tick; its end tick from dt
+            integ = sim.integrator
+            t0 = self.ti_drift
+            t1 = int(integ.ticks_after(np.array([t0]), np.array([float(dt)]))[0])
+            all_gas = np.arange(self.ng)
+            self._kick_hydro(sim, all_gas, np.full(self.ng, float(dt)), p.vel_pred, ti0=t0)
+            dt_rho = integ.drift_factor(t0, t1)  # d rho / dt = -rho div_x p / a^2
+            self.ti_drift = t1
+            a_end = integ.timeline.time(t1)
+        else:
+            dt_rho = dt
         # GADGET-2 drift of density and smoothing length (guesses for the next density loop)
-        fac = np.clip(self.divv * dt, -1.0, 1.0)
+        fac = np.clip(self.divv * dt_rho, -1.0, 1.0)
         p.rho *= np.exp(-fac)
         if self.pressure_entropy:
             self.y *= np.exp(-fac)
         p.hsml *= np.exp(fac / 3.0)
-        self._set_u(sim, slice(None))
+        self._set_u(sim, slice(None), a_end)
 
     def timestep_limit(self, sim, active):
         """GADGET-4's hydro step (timestep.cc get_timestep_hydro), h the support radius:
@@ -449,11 +556,21 @@ class SPHModule(Module):
         out = np.full(active.size, np.inf)
         gi, sel = self._gas_active_aligned(sim, active)
         h = p.hsml[gi]
+        vsig = self.vsig[gi]
+        divv = self.divv[gi]
+        acc = np.sqrt(np.einsum("ij,ij->i", p.acc[self.gas.start + gi], p.acc[self.gas.start + gi]))
+        if self.comoving:
+            # physical h, v_sig and acceleration (acc holds g + s h: acc / a^2 is physical), and
+            # the rate of the comoving h (GADGET-2 timestep.c: fac1, fac3)
+            a, _, _, fac3, _ = self._cosmo_factors(sim)
+            h = h * a
+            vsig = vsig * fac3
+            acc = acc / a**2
+            divv = divv / a**2
         with np.errstate(divide="ignore"):
-            dt = 2.0 * self.courant * h / np.where(self.vsig[gi] > 0, self.vsig[gi], 0.0)
-            acc = np.sqrt(np.einsum("ij,ij->i", p.acc[self.gas.start + gi], p.acc[self.gas.start + gi]))
+            dt = 2.0 * self.courant * h / np.where(vsig > 0, vsig, 0.0)
             dt = np.minimum(dt, np.sqrt(2.0 * self.errtol_int * h / acc))
-            dt = np.minimum(dt, 3.0 * self.courant / np.abs(self.divv[gi]))
+            dt = np.minimum(dt, 3.0 * self.courant / np.abs(divv))
         out[sel] = dt
         return out
 
@@ -466,9 +583,16 @@ class SPHModule(Module):
             p.pressure[:] = self._pressure(sim, self._predicted_entropy(sim))
 
     def restart_state(self):
-        return {k: getattr(self, k) for k in ("lag",) + STATE_KEYS}
+        state = {k: getattr(self, k) for k in ("lag",) + STATE_KEYS}
+        if self.comoving:
+            state.update(hacc=self.hacc, hscale=self.hscale, ti_vel=self.ti_vel,
+                         ti_drift=np.array([self.ti_drift], dtype=np.int64))
+        return state
 
     def restore_state(self, state):
-        for k in ("lag",) + STATE_KEYS:
+        for k in ("lag",) + STATE_KEYS + (("hacc", "hscale") if self.comoving else ()):
             if k in state:
                 setattr(self, k, np.asarray(state[k], dtype=np.float64).copy())
+        if self.comoving and "ti_vel" in state:
+            self.ti_vel = np.asarray(state["ti_vel"], dtype=np.int64).copy()
+            self.ti_drift = int(np.asarray(state["ti_drift"]).ravel()[0])

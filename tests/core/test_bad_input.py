@@ -203,10 +203,3 @@ def test_info_check_lists_every_problem(tmp_path):
     assert result.returncode == 1
     assert "PartType0/Masses" in result.stdout and "PartType0/Velocities" in result.stdout
     assert "refuse" in result.stdout
-
-
-def test_comoving_gas_is_refused_until_sph_has_its_comoving_form(tmp_path):
-    write_gas_ics(tmp_path / "ics.hdf5")
-    run_expect_error(tmp_path, tmp_path / "ics.hdf5", ["p.yml", "ComovingIntegrationOn", "SPH"], HydrodynamicsOn=1,
-                     ComovingIntegrationOn=1, TimeBegin=0.5, TimeMax=1.0, TimeOfFirstSnapshot=0.5,
-                     TimeBetSnapshot=1.5, MaxSizeTimestep=0.1)
