@@ -234,3 +234,27 @@ def test_on_the_fly_fof_on_two_ranks_equals_one_rank(tmp_path):
             for group in ("Group", "IDs"):
                 for ds in a[group]:
                     assert np.array_equal(a[group][ds][...], b[group][ds][...]), f"{group}/{ds}"
+
+
+def test_a_particle_without_neighbours_stops_both_ranks_with_its_id(tmp_path):
+    # 40 gas particles in open space cannot hold 64 weighted neighbours (h -> infinity gives
+    # (4 pi / 3) w(0) 40 < 64 only for the lonely ones far out; here most of them): the rank
+    # whose particle fails reports its ID and h and the job ends, no hang
+    from testutils import write_hdf5_ics_independently, write_params
+
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(0, 1, (40, 3))
+    pos[0] = [50.0, 50.0, 50.0]  # far from everybody
+    write_hdf5_ics_independently(tmp_path / "ics.hdf5", {0: {"Coordinates": pos, "Velocities": np.zeros((40, 3)),
+                                                             "ParticleIDs": np.arange(1, 41, dtype=np.uint64),
+                                                             "InternalEnergy": np.ones(40)}},
+                                 mass_table=[0.025, 0, 0, 0, 0, 0])
+    params = write_params(tmp_path / "p.yml", InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "o"),
+                          TimeBegin=0.0, TimeMax=1.0, TimeBetSnapshot=0.5, MaxSizeTimestep=0.1, DesNumNgb=64,
+                          MaxNumNgbDeviation=2)
+    r = run_mpi(["-m", "gadgetpy", "run", str(params), "--quiet"], timeout=120)
+    assert r.returncode != 0
+    assert r.seconds < 60
+    assert "(rank " in r.stderr and "cannot find its neighbours" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+    assert not list((tmp_path / "o").glob("snap*"))
