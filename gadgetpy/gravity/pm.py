@@ -10,21 +10,30 @@ so the short-range pair force is the Newtonian one times
     f_s(r) = erfc(r / 2 r_s) + r / (sqrt(pi) r_s) exp(-r^2 / 4 r_s^2).
 
 What this module does (one call, all particles):
-1. mass assignment by cloud-in-cell (CIC) onto a periodic mesh whose nodes sit at i * h
-   (h = cell size; cells are cubic, GADGET-4's convention for stretched boxes: n_k = PMGRID *
-   L_k / max(L)); serial numba loop (deterministic; 262k particles take a few ms);
-2. real-to-complex FFT (scipy.fft.rfftn, pocketfft; threaded over independent 1D transforms,
-   deterministic);
-3. multiplication by the Green's function above and deconvolution by the CIC window squared
+1. mass assignment by triangular-shaped cloud (TSC, 27 nodes per particle) onto a periodic
+   mesh whose nodes sit at i * h (h = cell size; cells are cubic, GADGET-4's convention for
+   stretched boxes: n_k = PMGRID * L_k / max(L)), and again onto a second mesh shifted by h/2
+   along every axis (interlacing: Hockney & Eastwood 1988 sect. 7-8; Sefusatti et al. 2016);
+   serial numba loops (deterministic);
+2. real-to-complex FFTs (scipy.fft.rfftn, pocketfft; threaded over independent 1D transforms,
+   deterministic); the shifted mesh's transform is phase-shifted by exp(-i k.s) and the two
+   are averaged, which cancels the odd aliases of the assignment;
+3. multiplication by the Green's function above and deconvolution by the TSC window squared
    (one window for the assignment, one for the interpolation): divide by
-   prod_k sinc(k_k h / 2)^4, as GADGET-2's pm_periodic.c does; Nyquist modes are zeroed (their
-   split factor is exp(-(pi ASMTH)^2) ~ 2e-7 for ASMTH 1.25);
-4. the force by *spectral* differentiation, a_k = -i k phi_k, three inverse FFTs (GADGET uses a
-   4-point finite difference of the potential in real space, one inverse FFT; spectral
-   differentiation removes the finite-difference error, ~(k h)^4 / 30, at the cost of two more
-   inverse FFTs, which is cheap next to the tree at the mesh sizes used here);
-5. CIC interpolation of the three force meshes (and the potential mesh) at the particles,
-   parallel over particles (a gather: deterministic for any thread count).
+   prod_k sinc(k_k h / 2)^6; Nyquist modes are zeroed (their split factor is
+   exp(-(pi ASMTH)^2) ~ 2e-7 for ASMTH 1.25);
+4. the force by *spectral* differentiation, a_k = -i k phi_k, three inverse FFTs per mesh
+   (GADGET uses a 4-point finite difference of the potential in real space, one inverse FFT;
+   spectral differentiation removes the finite-difference error, ~(k h)^4 / 30);
+5. TSC interpolation of the force meshes (and the potential mesh) of both meshes at the
+   particles, averaged; parallel over particles (a gather: deterministic for any thread count).
+
+Why TSC and interlacing, where GADGET uses CIC without: the TreePM error on a random periodic
+distribution (4096 particles, PMGRID 32, against the Ewald sum) is all mesh (an exact
+short-range sum gives the same error to 3 digits): CIC median 5.1e-3 / p99 3.4e-2, CIC +
+interlacing 1.3e-3 / 7.3e-3, TSC 7.0e-4 / 4.7e-3, TSC + interlacing 7.6e-5 / 4.5e-4. At
+PMGRID 128 with 64^3 particles the mesh then costs ~2-3x the CIC one, still well below the
+short-range tree. ``interlace=False`` and ``order=2`` (CIC) remain available for comparison.
 
 Potential conventions (so that TreePM potentials equal the tree+Ewald ones, which follow the
 Ewald sum: a unit mass plus its images has zero mean potential over the box, and a particle
@@ -32,8 +41,9 @@ feels its own images, m psi(0)): the mesh has no k = 0 mode; the short-range ker
 integral -4 pi r_s^2 over space, so the long-range part gets the constant + 4 pi G r_s^2 M / V
 (M the total mass, V the volume); and the mesh includes each particle's own long-range
 potential, which at zero separation is psi(0) - 1 / (sqrt(pi) r_s) instead of psi(0), so
-+ G m_i / (sqrt(pi) r_s) is added. (The mesh's own self-potential and self-force depend
-slightly on where a particle sits in its cell: CIC aliasing.)
++ G m_i / (sqrt(pi) r_s) is added. (The mesh's own self-potential depends slightly on where a
+particle sits in its cell, aliasing; its self-force is zero: the same window assigns and
+interpolates and the gradient is odd, so the mesh operator is antisymmetric.)
 """
 import math
 
@@ -143,23 +153,95 @@ def cic_interpolate(pos, grids, inv_h):
     return out
 
 
+@njit(cache=True, inline="always")
+def _tsc_weights(x, inv_h, n):
+    """Nodes c-1, c, c+1 (wrapped) around the nearest node c of x and their TSC weights."""
+    u = x * inv_h
+    c = int(math.floor(u + 0.5))
+    d = u - c
+    w0 = 0.5 * (0.5 - d) * (0.5 - d)
+    w1 = 0.75 - d * d
+    w2 = 0.5 * (0.5 + d) * (0.5 + d)
+    i1 = c % n
+    if i1 < 0:
+        i1 += n
+    i0 = i1 - 1 if i1 > 0 else n - 1
+    i2 = i1 + 1 if i1 < n - 1 else 0
+    return i0, i1, i2, w0, w1, w2
+
+
+@njit(cache=True)
+def tsc_assign(pos, mass, inv_h, shift, n0, n1, n2):
+    """Mass per mesh node (TSC, nodes at i h + shift), serial: the same bits on every run."""
+    grid = np.zeros((n0, n1, n2))
+    ix = np.empty(3, dtype=np.int64)
+    iy = np.empty(3, dtype=np.int64)
+    iz = np.empty(3, dtype=np.int64)
+    wx = np.empty(3)
+    wy = np.empty(3)
+    wz = np.empty(3)
+    for p in range(pos.shape[0]):
+        ix[0], ix[1], ix[2], wx[0], wx[1], wx[2] = _tsc_weights(pos[p, 0] - shift, inv_h, n0)
+        iy[0], iy[1], iy[2], wy[0], wy[1], wy[2] = _tsc_weights(pos[p, 1] - shift, inv_h, n1)
+        iz[0], iz[1], iz[2], wz[0], wz[1], wz[2] = _tsc_weights(pos[p, 2] - shift, inv_h, n2)
+        m = mass[p]
+        for a in range(3):
+            ma = m * wx[a]
+            for b in range(3):
+                mab = ma * wy[b]
+                for c in range(3):
+                    grid[ix[a], iy[b], iz[c]] += mab * wz[c]
+    return grid
+
+
+@njit(parallel=True, cache=True)
+def tsc_interpolate(pos, grids, inv_h, shift, out, weight):
+    """Adds weight x (values of the meshes grids (nf, n0, n1, n2) with nodes at i h + shift,
+    TSC-interpolated at the particles) to out (N, nf)."""
+    nf, n0, n1, n2 = grids.shape
+    for p in prange(pos.shape[0]):
+        x0, x1, x2, u0, u1, u2 = _tsc_weights(pos[p, 0] - shift, inv_h, n0)
+        y0, y1, y2, v0, v1, v2 = _tsc_weights(pos[p, 1] - shift, inv_h, n1)
+        z0, z1, z2, t0, t1, t2 = _tsc_weights(pos[p, 2] - shift, inv_h, n2)
+        ix = (x0, x1, x2)
+        iy = (y0, y1, y2)
+        iz = (z0, z1, z2)
+        wx = (u0, u1, u2)
+        wy = (v0, v1, v2)
+        wz = (t0, t1, t2)
+        for c in range(nf):
+            acc = 0.0
+            for a in range(3):
+                sa = 0.0
+                for b in range(3):
+                    ia = ix[a]
+                    ib = iy[b]
+                    sa += wy[b] * (wz[0] * grids[c, ia, ib, iz[0]] + wz[1] * grids[c, ia, ib, iz[1]]
+                                   + wz[2] * grids[c, ia, ib, iz[2]])
+                acc += wx[a] * sa
+            out[p, c] += weight * acc
+
+
 _GREEN = {}
 
 
-def _green(shape, L, h, rs):
-    """k vectors (broadcastable) and the Green's function -4 pi exp(-k^2 rs^2) / k^2 / W^2 on the
-    rfft half mesh (G = 1; includes the 1/V of rho = mass / cell volume), cached per mesh."""
-    key = (shape, tuple(L.tolist()), h, rs)
+def _green(shape, L, h, rs, order=3):
+    """k vectors (broadcastable), the Green's function -4 pi exp(-k^2 rs^2) / k^2 / W^2 on the
+    rfft half mesh (G = 1; includes the 1/V of rho = mass / cell volume; W the assignment window
+    prod sinc(k h / 2)^order: 2 CIC, 3 TSC) and the interlacing phase factor exp(-i k.s),
+    s = h/2 (1, 1, 1), cached per mesh."""
+    key = (shape, tuple(L.tolist()), h, rs, order)
     if key not in _GREEN:
         ks = []
         ws = []
+        phase = 1.0
         for ax, n in enumerate(shape):
             idx = np.arange(n // 2 + 1) if ax == 2 else np.fft.fftfreq(n, 1.0 / n)
             k = 2.0 * np.pi * idx / L[ax]
             arg = np.pi * idx / n  # k h / 2
             w = np.ones_like(arg)
             nz = idx != 0
-            w[nz] = (np.sin(arg[nz]) / arg[nz]) ** 2  # CIC window per axis
+            w[nz] = (np.sin(arg[nz]) / arg[nz]) ** order  # assignment window per axis
             knyq = np.abs(idx) == n / 2
             k = np.where(knyq, 0.0, k)  # zeroed below; keeps the derivative odd
             shp = [1, 1, 1]
@@ -167,6 +249,7 @@ def _green(shape, L, h, rs):
             ks.append(k.reshape(shp))
             w = np.where(knyq, np.inf, w)  # Nyquist: Green's function 0
             ws.append(w.reshape(shp))
+            phase = phase * np.exp(-1j * arg).reshape(shp)  # exp(-i k_ax h / 2)
         k2 = ks[0] ** 2 + ks[1] ** 2 + ks[2] ** 2
         W = ws[0] * ws[1] * ws[2]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -174,7 +257,7 @@ def _green(shape, L, h, rs):
         gr[0, 0, 0] = 0.0
         gr[~np.isfinite(gr)] = 0.0
         _GREEN.clear()  # one mesh at a time
-        _GREEN[key] = (ks, gr)
+        _GREEN[key] = (ks, gr, phase)
     return _GREEN[key]
 
 
@@ -184,12 +267,14 @@ def _workers():
     return max(1, numba.get_num_threads())
 
 
-def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True):
+def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True, order=3,
+              interlace=True):
     """Long-range TreePM accelerations (N,3) and potentials (N,) (or None) of all particles.
 
     pos must lie in the box [0, L_k). Conventions as in the module docstring: the sum with the
     short-range tree part (``gadgetpy.gravity.tree_forces`` with ``rsplit``) gives the Ewald
-    accelerations and potentials."""
+    accelerations and potentials. order 3 (TSC, default) or 2 (CIC, GADGET's) assignment;
+    interlace: average with the mesh shifted by h/2 (default)."""
     import scipy.fft
 
     L = np.asarray(boxsize, dtype=np.float64).reshape(3)
@@ -198,18 +283,35 @@ def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True
     pos = np.ascontiguousarray(pos, dtype=np.float64)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
     inv_h = 1.0 / h
-    grid = cic_assign(pos, mass, inv_h, *shape)
-    ks, gr = _green(shape, L, h, rs)
+    if order not in (2, 3):
+        raise ValueError(f"pm_forces: order must be 2 (CIC) or 3 (TSC), got {order}")
+    ks, gr, phase = _green(shape, L, h, rs, order)
     wk = _workers()
-    rhok = scipy.fft.rfftn(grid, workers=wk)
+    shifts = (0.0, 0.5 * h) if interlace else (0.0,)
+
+    def assign(shift):
+        if order == 3:
+            return tsc_assign(pos, mass, inv_h, shift, *shape)
+        return cic_assign(pos - shift, mass, inv_h, *shape)
+
+    rhok = scipy.fft.rfftn(assign(0.0), workers=wk)
+    if interlace:
+        rhok = 0.5 * (rhok + scipy.fft.rfftn(assign(shifts[1]), workers=wk) * phase)
     phik = rhok * gr
     nf = 4 if potential else 3
+    vals = np.zeros((pos.shape[0], nf))
     meshes = np.empty((nf,) + shape)
-    for ax in range(3):
-        meshes[ax] = scipy.fft.irfftn(-1j * ks[ax] * phik, s=shape, workers=wk)
-    if potential:
-        meshes[3] = scipy.fft.irfftn(phik, s=shape, workers=wk)
-    vals = cic_interpolate(pos, meshes, inv_h)
+    weight = 1.0 / len(shifts)
+    for shift in shifts:
+        ph = phik if shift == 0.0 else phik * np.conj(phase)
+        for ax in range(3):
+            meshes[ax] = scipy.fft.irfftn(-1j * ks[ax] * ph, s=shape, workers=wk)
+        if potential:
+            meshes[3] = scipy.fft.irfftn(ph, s=shape, workers=wk)
+        if order == 3:
+            tsc_interpolate(pos, meshes, inv_h, shift, vals, weight)
+        else:
+            vals += weight * cic_interpolate(pos - shift, meshes, inv_h)
     acc = G * vals[:, :3]
     pot = None
     if potential:

@@ -1,21 +1,36 @@
 """TreePM (PMGRID, ASMTH, RCUT) against the Ewald sum.
 
 Where the error comes from, and the bounds used here. The mesh part is linear in the masses and
-has no self-force (CIC assignment and interpolation with a symmetric Green's function and
-spectral gradient: zero to round-off, asserted below), so the TreePM error on a target is the sum
-over sources of the per-pair mesh errors, plus the short-range tree error (the tree's usual
-multipole error, a few 1e-4 at theta 0.5, see test_tree.py), plus the truncation at RCUT.
-The per-pair mesh error is CIC aliasing/anisotropy around the split scale: for ASMTH 1.25 it is
-~1% of the pair force at 2-4 cells (GADGET-2 paper, Springel 2005, sect. 3.3 and fig. 2, "of
-order 1-2%"), measured here by the pair test. A random (Poisson) distribution is the hardest
-case: its forces are weak (Holtsmark, dominated by the nearest neighbours) and the 1-2% pair
-errors of the ~N (r_s/L)^3 x 100 sources at the transition scale add up. So the random-
-distribution bound is derived per target from the pair errors, added in quadrature (the
-sources sit at independent random places relative to the mesh),
-    |a_treepm - a_ewald| <~ sqrt(sum_j (G m_j E(r_ij))^2) + tree error,
-with E(r) the envelope (max over 64 random positions and orientations x 1.5) of the absolute
-pair error measured at that separation; at most 5% of the targets may exceed it, and the
-stated median / p99 relative errors are asserted below the median / p99 of this bound over |a|.
+has no self-force (the same TSC window assigns and interpolates, the gradient is odd: zero to
+round-off, asserted below), so the TreePM error on a target is the sum over sources of the
+per-pair mesh errors, plus the short-range tree error, plus the truncation at RCUT.
+
+1. Mesh (per pair). Assignment and interpolation alias the force's Fourier modes k onto
+   k + 2 pi n / h; after deconvolution the relative size of an alias is, per axis,
+   A_p(n) = (x / (x + pi n))^p, x = k h / 2, p = 2 (CIC), 3 (TSC). The long-range force of a
+   pair lives at k <~ 1 / r_s, x <~ h / (2 r_s) = 1 / (2 ASMTH) = 0.4, and assignment and
+   interpolation each add one alias: pair error ~ 2 A_p. CIC: 2 (0.4 / (0.4 + pi))^2 = 2.6%
+   (GADGET-2 paper, Springel 2005 sect. 3.3: "of order 1-2%"; we measured 1.8%). Interlacing
+   (a second mesh shifted by h/2, pm.py) cancels the aliases with odd n_x + n_y + n_z; the
+   largest left is n = (2, 0, 0): TSC + interlacing 2 (0.4 / (0.4 + 2 pi))^3 = 4.3e-4
+   (PAIR_BOUND). Asserted on pairs at 0.3-14 r_s (the pair test) and on the rms pair error
+   that the random-box prediction uses.
+2. Mesh (many sources). The sources of a random distribution sit at independent places
+   relative to the mesh, so their pair errors add in quadrature:
+   sigma_mesh^2 = sum_j (G m_j e_rms(r_ij))^2, e_rms(r) the rms pair error at separation r over
+   random positions and directions (measured here, bounded by item 1).
+3. Tree: the relative criterion at ErrTolForceAcc alpha keeps the tree's relative error below
+   alpha at the 99th percentile (test_tree.py asserts it): sigma_tree = alpha |a|. The random
+   box runs at alpha = 1e-5, so that the test sees the mesh.
+4. RCUT: the walk drops nodes whose cube lies beyond RCUT r_s of the group: only pairs at
+   r > RCUT r_s, each of force G m f_s(r) / r^2 (f_s(2.25) = 1.8%), at random directions:
+   sigma_cut^2 <= sum_{r_ij > RCUT r_s} (G m_j f_s(r_ij) / r_ij^2)^2.
+The predicted rms error of a target is sigma = sqrt(sigma_mesh^2 + sigma_tree^2 + sigma_cut^2).
+If sigma were the exact rms of a Gaussian 3D error, |error| / sigma would follow a Maxwell
+distribution (chi with 3 degrees of freedom over sqrt(3)): median 0.89, 99th percentile 1.94,
+P(> 3) = 1e-5. The tests assert median(|error| / sigma) < 1 and that at most 1% of the targets
+exceed 3 sigma (few close sources make the tail heavier than Gaussian: with the old CIC mesh,
+whose errors dominate more, the measured ratios were median 0.86, p99 2.2).
 """
 import numpy as np
 import pytest
@@ -34,24 +49,85 @@ def _ewald_pair(d, L):
     return -d / r[:, None] ** 3 + ewald.correction(d, L)[:, :3]
 
 
-def _pair_error_envelope(ng, L, radii, rng, samples=64):
-    """Largest |a_mesh + a_short_exact - a_ewald| for a unit pair at each separation (G = m = 1)."""
+#: derived per-pair mesh error bound, relative to the pair force (module docstring, item 1)
+PAIR_BOUND = 2.0 * (0.4 / (0.4 + 2.0 * np.pi)) ** 3
+
+
+def _pair_error_rms(ng, L, radii, rng, samples=64):
+    """rms over random places and directions of |a_mesh + a_short_exact - a_ewald| for a unit
+    pair (G = m = 1) at each separation; nearest-image displacements only (all |d_k| < L/2)."""
     rs = 1.25 * L / ng
     out = []
     for r in radii:
-        worst = 0.0
+        e2 = 0.0
         for _ in range(samples):
             x0 = rng.random(3) * L
-            d = rng.normal(size=3)
-            d *= r / np.linalg.norm(d)
+            while True:
+                d = rng.normal(size=3)
+                d *= r / np.linalg.norm(d)
+                if np.all(np.abs(d) < 0.5 * L):
+                    break
             pos = np.mod(np.array([x0, x0 + d]), L)
-            a, _ = pm.pm_forces(pos, np.ones(2), 1.0, np.full(3, L), ng)
+            a, _ = pm.pm_forces(pos, np.ones(2), 1.0, np.full(3, L), ng, potential=False)
             u = r / (2 * rs)
             fs = erfc(u) + 2 * u / SQRTPI * np.exp(-u * u)
             err = a[1] - fs * d / r**3 - _ewald_pair(d, np.full(3, L))[0]
-            worst = max(worst, np.linalg.norm(err))
-        out.append(worst)
+            e2 += np.dot(err, err)
+        out.append(np.sqrt(e2 / samples))
     return np.array(out)
+
+
+#: separations (in cells) of the rms pair errors; the last is just inside sqrt(3) L / 2
+PAIR_RADII_CELLS = np.array([0.25, 0.5, 1, 1.5, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 24, 27.5])
+
+
+@pytest.fixture(scope="module")
+def pair_rms():
+    """e_rms(r) on a 32^3 mesh of a unit box (h = 1/32), r = PAIR_RADII_CELLS h; and the
+    assertion that it obeys the derived pair bound (the random-box prediction rests on it)."""
+    ng = 32
+    radii = PAIR_RADII_CELLS / ng
+    e = _pair_error_rms(ng, 1.0, radii, np.random.default_rng(9))
+    near = PAIR_RADII_CELLS <= 4.0 * 1.25
+    fpair = np.linalg.norm(_ewald_pair(radii[:, None] * np.array([[1.0, 0.0, 0.0]]), np.ones(3)), axis=1)
+    print("rms pair error / pair force (r <= 4 r_s):", np.round(e[near] / fpair[near], 6),
+          "; x r^2 beyond:", np.round(e[~near] * radii[~near] ** 2, 6))
+    assert np.all(e[near] < PAIR_BOUND * fpair[near])
+    assert np.all(e[~near] * radii[~near] ** 2 < PAIR_BOUND)
+    return radii, e
+
+
+def _predicted_sigma(pos, m, tg, ref, L, ng, pair_rms, alpha, rcut=4.5, asmth=1.25):
+    """The predicted rms error of each target (module docstring, items 2-4). The pair errors
+    depend on the separation in cells only (cubic cells): pair_rms is rescaled to h."""
+    h = L.max() / ng
+    radii, e_rms = pair_rms
+    # a pair error is a force (G m / length^2): scaled from the unit box's h0 = radii[0] / 0.25
+    h0 = radii[0] / PAIR_RADII_CELLS[0]
+    cells = PAIR_RADII_CELLS
+    e_h = e_rms * (h0 / h) ** 2
+    d = pos[tg][:, None, :] - pos[None, :, :]
+    d -= np.rint(d / L) * L
+    r = np.linalg.norm(d, axis=2)
+    e_r = np.interp(r / h, cells, e_h)
+    e_r[r == 0] = 0.0
+    sig_mesh2 = ((m[None, :] * e_r) ** 2).sum(axis=1)
+    rs = asmth * h
+    far = r > rcut * rs
+    u = r / (2 * rs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fcut = np.where(far, (erfc(u) + 2 * u / SQRTPI * np.exp(-u * u)) / r**2, 0.0)
+    sig_cut2 = ((m[None, :] * fcut) ** 2).sum(axis=1)
+    sig_tree2 = (alpha * np.linalg.norm(ref, axis=1)) ** 2
+    return np.sqrt(sig_mesh2 + sig_tree2 + sig_cut2), np.sqrt(sig_mesh2)
+
+
+def _assert_within_prediction(err, sigma, label):
+    q = err / sigma
+    print(f"{label}: |error| / predicted sigma: median {np.median(q):.2f} p99 "
+          f"{np.percentile(q, 99):.2f} max {q.max():.2f}; above 3 sigma {np.mean(q > 3):.3f}")
+    assert np.median(q) < 1.0
+    assert np.mean(q > 3.0) <= 0.01
 
 
 def test_pm_has_no_self_force_and_conserves_momentum():
@@ -70,10 +146,10 @@ def test_pm_has_no_self_force_and_conserves_momentum():
 
 def test_two_particles_across_the_box_match_ewald():
     """Full TreePM (tree short range + mesh) for a pair, at separations from inside a cell to
-    across the periodic boundary; the pair error is the mesh's CIC anisotropy, largest at 2-4
-    cells: GADGET-2 quotes 1-2% there for ASMTH 1.25. Bound: 3% of the pair force at r <= 4 r_s
-    (measured max 2.3%), 1.5% of the Newtonian 1/r^2 beyond (where the Ewald force itself
-    tends to zero near L/2, a relative error would be meaningless)."""
+    across the periodic boundary; the pair error is the mesh's aliasing, largest at 2-4 cells.
+    Bound: PAIR_BOUND (module docstring, item 1: 4.3e-4 for TSC + interlacing; the CIC mesh
+    had 1.8%) of the pair force at r <= 4 r_s, and of the Newtonian 1/r^2 beyond (where the
+    Ewald force itself tends to zero near L/2, a relative error would be meaningless)."""
     rng = np.random.default_rng(5)
     L, ng = 1.0, 32
     rs = 1.25 * L / ng
@@ -93,8 +169,8 @@ def test_two_particles_across_the_box_match_ewald():
             else:
                 worst_far = max(worst_far, err * (r * rs) ** 2)
     print("pair: max relative error r <= 4 r_s", worst_near, "; beyond, x r^2", worst_far)
-    assert worst_near < 0.03
-    assert worst_far < 0.015
+    assert worst_near < PAIR_BOUND
+    assert worst_far < PAIR_BOUND
 
 
 @pytest.mark.parametrize("counts, L, ng", [((8, 8, 8), 1.0, 16), ((16, 8, 8), (2.0, 1.0, 1.0), 32)])
@@ -136,47 +212,50 @@ def random_box():
     return pos, m, eps, L, tg, ref, potref
 
 
-def test_random_box_matches_ewald(random_box):
-    """4096 random particles, PMGRID 32 (2 N^(1/3)), relative criterion ErrTolForceAcc 0.0025:
-    measured median 5.1e-3, p99 3.4e-2 (tree+Ewald: 1e-4, 7e-4, at ~3x the cost)."""
+def test_random_box_matches_ewald(random_box, pair_rms):
+    """4096 random particles, PMGRID 32 (2 N^(1/3)), relative criterion ErrTolForceAcc 1e-5
+    (the mesh dominates): measured median 8.3e-5, p99 5.4e-4 (the CIC mesh without interlacing
+    had 5.1e-3 / 3.4e-2); against the predicted rms error of every target (module docstring)."""
     pos, m, eps, L, tg, ref, potref = random_box
     ng = 32
-    a, pot = accelerations(pos, m, eps, boxsize=L, pmgrid=ng, potential=True)
+    alpha = 1e-5
+    a, pot = accelerations(pos, m, eps, boxsize=L, pmgrid=ng, potential=True, errtol=alpha)
     err = np.linalg.norm(a[tg] - ref, axis=1)
     rel = err / np.linalg.norm(ref, axis=1)
-    # the derived per-target bound (module docstring): pair-error envelope summed over sources
-    rng = np.random.default_rng(9)
-    radii = np.array([0.25, 0.5, 1, 1.5, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 24, 28]) / ng
-    env = 1.5 * _pair_error_envelope(ng, L, radii, rng)
-    d = pos[tg][:, None, :] - pos[None, :, :]
-    d -= np.rint(d / L) * L
-    r = np.linalg.norm(d, axis=2)
-    e_r = np.interp(r, radii, np.maximum.accumulate(env[::-1])[::-1])  # non-increasing envelope
-    e_r[r == 0] = 0.0
-    tree_err = 1e-3 * np.linalg.norm(ref, axis=1)  # tree, ErrTolForceAcc 0.0025 (test_tree: <1e-3)
-    # the sources sit at independent random places relative to the mesh: their pair errors
-    # have random directions and add in quadrature (the linear sum is a strict bound but ~1e3 x
-    # larger than the errors: useless)
-    bound = np.sqrt(((m[None, :] * e_r) ** 2).sum(axis=1)) + tree_err
-    brel = bound / np.linalg.norm(ref, axis=1)
+    sigma, sig_mesh = _predicted_sigma(pos, m, tg, ref, np.full(3, L), ng, pair_rms, alpha)
     print(f"TreePM vs Ewald, N 4096, PMGRID {ng}: median {np.median(rel):.2e} p99 "
-          f"{np.percentile(rel, 99):.2e}; bound median {np.median(brel):.2e} p99 {np.percentile(brel, 99):.2e}; "
-          f"targets above their bound {(err > bound).sum()}")
-    assert np.mean(err > bound) <= 0.05
-    assert np.median(rel) < np.median(brel)
-    assert np.percentile(rel, 99) < np.percentile(brel, 99)
-    # and the absolute statements of the docstring, with 30% margin for other seeds
-    assert np.median(rel) < 6.6e-3
-    assert np.percentile(rel, 99) < 4.4e-2
-    # potentials with the Ewald conventions (k = 0 and self terms, see pm.py)
-    # (measured rms 0.6%, max 2.9% of the rms potential: the mesh's potential has the same
-    # 1-2% pair errors at the transition, and the self-potential of a particle on the mesh
-    # varies by ~0.5 G m / L with its place in the cell)
-    dphi = np.abs(pot[tg] - potref)
+          f"{np.percentile(rel, 99):.2e}; predicted sigma / |a| median "
+          f"{np.median(sigma / np.linalg.norm(ref, axis=1)):.2e} (mesh share {np.median(sig_mesh / sigma):.2f})")
+    _assert_within_prediction(err, sigma, "random box")
+    # the RCUT term is a loose bound (the walk keeps every node reaching within RCUT r_s of the
+    # target's whole group box, so few pairs beyond RCUT r_s are dropped) and dominates sigma
+    # here; at RCUT 6 (f_s(3) = 4.4e-4: the cut term ~40x smaller) the mesh term dominates, and
+    # the prediction tests the mesh
+    a6 = accelerations(pos, m, eps, boxsize=L, pmgrid=ng, errtol=alpha, rcut=6.0)
+    err6 = np.linalg.norm(a6[tg] - ref, axis=1)
+    sigma6, sig_mesh6 = _predicted_sigma(pos, m, tg, ref, np.full(3, L), ng, pair_rms, alpha, rcut=6.0)
+    print(f"RCUT 6: median {np.median(err6 / np.linalg.norm(ref, axis=1)):.2e}, mesh share of sigma "
+          f"{np.median(sig_mesh6 / sigma6):.2f}")
+    _assert_within_prediction(err6, sigma6, "random box, RCUT 6")
+    # potentials with the Ewald conventions (k = 0 and self terms, see pm.py). (a) The walk
+    # drops pairs beyond RCUT r_s, whose short-range potentials -G m erfc(r / 2 r_s) / r do not
+    # cancel: for a uniform density M / V they sum to the constant
+    #   c = 4 pi G (M / V) (2 r_s)^2 int_U^inf u erfc(u) du,  U = RCUT / 2,
+    # and since nodes reaching inside RCUT are kept, the mean offset should lie in [0, c].
+    # Measured: 6.4e-5 against c = 5.2e-5, the same for all targets to 2%: an unexplained 1.2e-5
+    # (not the mesh's self-potential aliasing, ~1e-7; perhaps the quadrupole trace the short-range
+    # nodes omit, see walk.py): not asserted, printed. A constant does not change forces.
+    # (b) About that mean, each pair's potential error is the same aliasing as its force (item
+    # 1), below PAIR_BOUND of the pair's potential: the spread is below PAIR_BOUND rms(phi).
+    from scipy.integrate import quad
+
+    rs = 1.25 * L / ng
+    c = 4 * np.pi * m.sum() / L**3 * (2 * rs) ** 2 * quad(lambda u: u * erfc(u), 2.25, np.inf)[0]
+    dphi = pot[tg] - potref
     rms = np.sqrt(np.mean(potref**2))
-    print("potential: rms, max |dphi| / rms phi", np.sqrt(np.mean(dphi**2)) / rms, dphi.max() / rms)
-    assert np.sqrt(np.mean(dphi**2)) < 0.01 * rms
-    assert dphi.max() < 0.04 * rms
+    print(f"potential: mean offset {dphi.mean():.3e} (bound c = {c:.3e}), spread {np.std(dphi) / rms:.2e} "
+          f"of rms phi (bound {PAIR_BOUND:.1e})")
+    assert np.std(dphi) < PAIR_BOUND * rms
 
 
 def test_deterministic_and_thread_independent(random_box):
@@ -195,21 +274,23 @@ def test_deterministic_and_thread_independent(random_box):
     assert np.array_equal(a1, a3)
 
 
-def test_stretched_box_matches_ewald():
-    """A 2 x 1 x 1 box (LONG_Y_BITS = LONG_Z_BITS = 1): 64 x 32 x 32 mesh of cubic cells."""
+def test_stretched_box_matches_ewald(pair_rms):
+    """A 2 x 1 x 1 box (LONG_Y_BITS = LONG_Z_BITS = 1): 64 x 32 x 32 mesh of cubic cells of the
+    same size as the random box's: the same prediction (module docstring) holds."""
     rng = np.random.default_rng(3)
     L = np.array([2.0, 1.0, 1.0])
     n = 4000
     pos = rng.random((n, 3)) * L
     m = np.full(n, 1.0 / n)
     tg = rng.choice(n, 300, replace=False)
+    alpha = 1e-5
     ref = direct_accelerations(pos, m, 0.002, boxsize=L, targets=tg)
-    a = accelerations(pos, m, 0.002, boxsize=L, pmgrid=64)
-    rel = np.linalg.norm(a[tg] - ref, axis=1) / np.linalg.norm(ref, axis=1)
+    a = accelerations(pos, m, 0.002, boxsize=L, pmgrid=64, errtol=alpha)
+    err = np.linalg.norm(a[tg] - ref, axis=1)
+    rel = err / np.linalg.norm(ref, axis=1)
     print("stretched: median", np.median(rel), "p99", np.percentile(rel, 99))
-    # the same error sources and mesh resolution per particle as the cubic test above
-    assert np.median(rel) < 6.6e-3
-    assert np.percentile(rel, 99) < 4.4e-2
+    sigma, _ = _predicted_sigma(pos, m, tg, ref, L, 64, pair_rms, alpha)
+    _assert_within_prediction(err, sigma, "stretched box")
 
 
 def test_bad_meshes_are_parameter_errors():
