@@ -1,8 +1,9 @@
-# DRAFT (does not run correctly yet: comoving integration and TreePM are in, but SPH has no comoving
-# form yet (hydro kick factors, a-scalings). Originally: needs comoving integration in the core, comoving SPH and periodic
-# gravity). Zel'dovich pancake (TEST_PROBLEMS.md section 9; SWIFT ZeldovichPancake_3D): EdS,
-# Omega_b = 1, h = 1, lambda = 64 Mpc/h, z_i = 100, caustic at z_c = 1, T_i = 100 K, 32^3 gas.
-# Reference before z_c: gadgetpy.ic.zeldovich.analytic(q, a, box, caustic_redshift=1).
+# Zel'dovich pancake in gas (TEST_PROBLEMS.md section 9; SWIFT ZeldovichPancake_3D): EdS,
+# Omega_b = 1, h = 1, lambda = 64 Mpc/h, z_i = 100, caustic at z_c = 1, T_i = 100 K, 32^3 gas, comoving
+# SPH + tree gravity with Ewald. Reference before z_c: gadgetpy.ic.zeldovich.analytic(q, a, box,
+# caustic_redshift=1); after it the gas shocks at the pancake. The same physics at 16^3 and 8^3 is
+# tests/cosmo/test_comoving_gas.py (follows Zel'dovich to a_c / 2 to the DM test's standard; the
+# shock raises the entropy by > 1e5); this 32^3 scene to z = 0 takes long here (not timed).
 InitCondFile: zeldovich_ics.hdf5
 InitCondGenerator: "zeldovich --n 32 --box 64000 --redshift 100 --caustic-redshift 1 --temperature 100"
 OutputDir: output_zeldovich

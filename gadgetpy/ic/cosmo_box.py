@@ -20,8 +20,10 @@ sqrt(a) dx/dt (the peculiar velocity divided by sqrt(a)).
 Dark matter (type 1) sits on the lattice q = i * box / n. With --omega-baryon > 0, gas (type 0)
 sits on the lattice shifted by half a cell in each axis; its displacements are the same field
 evaluated there (exact Fourier shift of the band-limited field), and the masses are split by
-Omega_b / Omega_0. Code lengths are taken to be in 1/h units (GADGET's convention: the default
-UnitLength_in_cm = 3.085678e21 is kpc/h), so k [h/Mpc] = k_code * UnitLength_in_cm / CM_PER_MPC.
+Omega_b / Omega_0; its InternalEnergy is that of --temperature (physical, (km/s)^2 in the default
+units; 0 leaves it to the run's InitGasTemp, as N-GenIC ICs do in GADGET). Code lengths are taken
+to be in 1/h units (GADGET's convention: the default UnitLength_in_cm = 3.085678e21 is kpc/h), so
+k [h/Mpc] = k_code * UnitLength_in_cm / CM_PER_MPC.
 """
 import math
 
@@ -61,7 +63,8 @@ def add_arguments(parser):
                              "of the fit, renormalised to --sigma8")
     parser.add_argument("--lpt", type=int, choices=(1, 2), default=2, help="1: Zel'dovich, 2: 2LPT (default 2)")
     parser.add_argument("--temperature", type=float, default=None,
-                        help="initial gas temperature in K (default: T_CMB (1+z), adiabatic below z=150)")
+                        help="initial gas temperature in K (default: T_CMB (1+z), adiabatic below z=150); 0 writes "
+                             "InternalEnergy = 0, which the run's InitGasTemp replaces (GADGET's N-GenIC workflow)")
     add_unit_arguments(parser)
 
 
@@ -198,6 +201,8 @@ def _check(args):
                         f"{args.omega0} and {args.omega_baryon}")
     if not args.hubble_param > 0:
         raise UserError(f"cosmo-box: --hubble-param must be > 0, got {args.hubble_param}")
+    if args.temperature is not None and not args.temperature >= 0:
+        raise UserError(f"cosmo-box: --temperature must be >= 0 K, got {args.temperature}")
 
 
 def make(args):
