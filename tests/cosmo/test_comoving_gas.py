@@ -239,3 +239,22 @@ def test_comoving_gas_restart_equals_continuous_run(tmp_path):
     for name in full:
         for key in full[name]:
             assert again[name][key] == full[name][key], (name, key)
+
+
+def test_cosmo_box_gas_energy_from_init_gas_temp(tmp_path):
+    """cosmo-box --temperature 0 writes InternalEnergy = 0 (as N-GenIC does) and a run's InitGasTemp
+    sets u, physical, from it (GADGET: only where the ICs give 0); a temperature writes its u."""
+    from gadgetpy.ic import make_from_command
+    from gadgetpy.io import formats
+    from gadgetpy.io.ics import load_particles
+
+    units = Units(3.085678e21, 1.989e43, 1e5)
+    for temperature, expected in ((0.0, 0.0), (45.0, units.u_from_temperature(45.0, GAMMA))):
+        path = str(tmp_path / f"ics_{temperature:g}.hdf5")
+        make_from_command(f"cosmo-box --n 4 --box 10000 --redshift 49 --omega-baryon 0.045 "
+                          f"--temperature {temperature:g}", path, 3)
+        data = formats.read_file(path)
+        assert np.all(data.particles[0]["InternalEnergy"] == expected)
+        p = load_particles(data, path, box=np.full(3, 10000.0), units=units, gamma=GAMMA, init_gas_temp=100.0)
+        want = units.u_from_temperature(100.0, GAMMA) if temperature == 0 else expected
+        np.testing.assert_allclose(p.u, want, rtol=1e-15)

@@ -14,7 +14,8 @@ general a they would agree only to MaxNumNgbDeviation). The gas is an isolated 8
 random displacements and random velocities large enough that many pairs approach in physical
 coordinates despite the Hubble flow (viscosity on); the Balsara switch is off, because GADGET-2
 applies it to the peculiar div v, curl v of comoving runs and the physical run sees the Hubble
-flow in div v. Conduction is tested in both signal-velocity modes.
+flow in div v. Conduction is tested in both signal-velocity modes, and pressure-entropy SPH
+(Hopkins 2013: the same scalings with the pressure-weighted density y / A^(1/gamma) for rho).
 """
 import math
 
@@ -38,7 +39,7 @@ def _ics(path, pos, vel_file, u, time):
                                  mass_table=mass_table, time=time)
 
 
-def _run(tmp_path, name, comoving, pos, vel_file, u, cond):
+def _run(tmp_path, name, comoving, pos, vel_file, u, cond, pe=False):
     _ics(tmp_path / f"{name}.hdf5", pos, vel_file, u, A if comoving else 0.0)
     extra = dict(ComovingIntegrationOn=1, TimeBegin=A, TimeMax=1.0, Omega0=0.3, OmegaLambda=0.7) if comoving else \
         dict(ComovingIntegrationOn=0, TimeBegin=0.0, TimeMax=1.0)
@@ -46,13 +47,14 @@ def _run(tmp_path, name, comoving, pos, vel_file, u, cond):
         tmp_path / f"{name}.yml", InitCondFile=str(tmp_path / f"{name}.hdf5"), OutputDir=str(tmp_path / name),
         MaxSizeTimestep=0.01, HubbleParam=0.7, PERIODIC=False, SELFGRAVITY=False, DesNumNgb=32,
         MaxNumNgbDeviation=1e-6, ArtBulkViscConst=1.0, NO_SHEAR_VISCOSITY_LIMITER=True, ArtCondConst=cond[0],
-        ArtCondSignalVelocity=cond[1], TimestepLimiter=False, UnitLength_in_cm=3.085678e21,
+        ArtCondSignalVelocity=cond[1], PRESSURE_ENTROPY_SPH=pe, TimestepLimiter=False, UnitLength_in_cm=3.085678e21,
         UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5, **extra)
     return Simulation.from_file(params, progress=False)
 
 
-@pytest.mark.parametrize("cond", [(0.0, "auto"), (0.5, "pressure"), (0.5, "velocity")])
-def test_comoving_equations_are_the_physical_ones(tmp_path, cond):
+@pytest.mark.parametrize("cond, pe", [((0.0, "auto"), False), ((0.5, "pressure"), False), ((0.5, "velocity"), False),
+                                      ((0.0, "auto"), True)])
+def test_comoving_equations_are_the_physical_ones(tmp_path, cond, pe):
     rng = np.random.default_rng(3)
     n, box = 8, 1000.0  # comoving kpc/h
     pos = lattice_positions(n, box) + rng.uniform(-0.2, 0.2, (n**3, 3)) * box / n
@@ -64,8 +66,8 @@ def test_comoving_equations_are_the_physical_ones(tmp_path, cond):
     # peculiar velocities of a few times the Hubble velocity across a smoothing length
     v_pec = rng.normal(0.0, 3.0 * hubble * A * 2.0 * box / n, (n**3, 3))
     p = A * v_pec  # canonical momentum a^2 dx/dt = a v_pec
-    como = _run(tmp_path, "comoving", True, pos, p / A**1.5, u, cond)
-    phys = _run(tmp_path, "physical", False, A * pos, v_pec + hubble * A * pos, u, cond)
+    como = _run(tmp_path, "comoving", True, pos, p / A**1.5, u, cond, pe)
+    phys = _run(tmp_path, "physical", False, A * pos, v_pec + hubble * A * pos, u, cond, pe)
     mc, mp = como.modules[0], phys.modules[0]
     pc, pp = como.particles, phys.particles
     approaching = np.count_nonzero(pp.dAdt > 0)
