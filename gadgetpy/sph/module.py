@@ -476,7 +476,8 @@ class SPHModule(Module):
             if self.u_min > 0:
                 a3inv = self._a3inv(sim.time.a)  # u_min is physical
                 if self.pressure_entropy:  # u = A^(1/gamma) y^(gamma-1) / (gamma-1)
-                    a_min = ((self.gamma - 1.0) * self.u_min / (self.y[act] * a3inv) ** (self.gamma - 1.0)) ** self.gamma
+                    a_min = ((self.gamma - 1.0) * self.u_min
+                             / (self.y[act] * a3inv) ** (self.gamma - 1.0)) ** self.gamma
                 else:
                     a_min = (self.gamma - 1.0) * self.u_min / (p.rho[act] * a3inv) ** (self.gamma - 1.0)
                 a = np.maximum(a, a_min)

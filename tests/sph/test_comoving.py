@@ -15,7 +15,8 @@ random displacements and random velocities large enough that many pairs approach
 coordinates despite the Hubble flow (viscosity on); the Balsara switch is off, because GADGET-2
 applies it to the peculiar div v, curl v of comoving runs and the physical run sees the Hubble
 flow in div v. Conduction is tested in both signal-velocity modes, and pressure-entropy SPH
-(Hopkins 2013: the same scalings with the pressure-weighted density y / A^(1/gamma) for rho).
+(Hopkins 2013: the same scalings with the pressure-weighted density y / A^(1/gamma) for rho), and
+the time-dependent viscosity's d alpha / dt (physical c, h and div v with the Hubble flow).
 """
 import math
 
@@ -39,7 +40,7 @@ def _ics(path, pos, vel_file, u, time):
                                  mass_table=mass_table, time=time)
 
 
-def _run(tmp_path, name, comoving, pos, vel_file, u, cond, pe=False):
+def _run(tmp_path, name, comoving, pos, vel_file, u, cond, pe=False, timedep=False):
     _ics(tmp_path / f"{name}.hdf5", pos, vel_file, u, A if comoving else 0.0)
     extra = dict(ComovingIntegrationOn=1, TimeBegin=A, TimeMax=1.0, Omega0=0.3, OmegaLambda=0.7) if comoving else \
         dict(ComovingIntegrationOn=0, TimeBegin=0.0, TimeMax=1.0)
@@ -47,14 +48,15 @@ def _run(tmp_path, name, comoving, pos, vel_file, u, cond, pe=False):
         tmp_path / f"{name}.yml", InitCondFile=str(tmp_path / f"{name}.hdf5"), OutputDir=str(tmp_path / name),
         MaxSizeTimestep=0.01, HubbleParam=0.7, PERIODIC=False, SELFGRAVITY=False, DesNumNgb=32,
         MaxNumNgbDeviation=1e-6, ArtBulkViscConst=1.0, NO_SHEAR_VISCOSITY_LIMITER=True, ArtCondConst=cond[0],
-        ArtCondSignalVelocity=cond[1], PRESSURE_ENTROPY_SPH=pe, TimestepLimiter=False, UnitLength_in_cm=3.085678e21,
-        UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5, **extra)
+        ArtCondSignalVelocity=cond[1], PRESSURE_ENTROPY_SPH=pe, TIMEDEP_ART_VISC=timedep, TimestepLimiter=False,
+        UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5, **extra)
     return Simulation.from_file(params, progress=False)
 
 
-@pytest.mark.parametrize("cond, pe", [((0.0, "auto"), False), ((0.5, "pressure"), False), ((0.5, "velocity"), False),
-                                      ((0.0, "auto"), True)])
-def test_comoving_equations_are_the_physical_ones(tmp_path, cond, pe):
+@pytest.mark.parametrize("cond, pe, timedep", [((0.0, "auto"), False, False), ((0.5, "pressure"), False, False),
+                                               ((0.5, "velocity"), False, False), ((0.0, "auto"), True, False),
+                                               ((0.0, "auto"), False, True)])
+def test_comoving_equations_are_the_physical_ones(tmp_path, cond, pe, timedep):
     rng = np.random.default_rng(3)
     n, box = 8, 1000.0  # comoving kpc/h
     pos = lattice_positions(n, box) + rng.uniform(-0.2, 0.2, (n**3, 3)) * box / n
@@ -66,8 +68,8 @@ def test_comoving_equations_are_the_physical_ones(tmp_path, cond, pe):
     # peculiar velocities of a few times the Hubble velocity across a smoothing length
     v_pec = rng.normal(0.0, 3.0 * hubble * A * 2.0 * box / n, (n**3, 3))
     p = A * v_pec  # canonical momentum a^2 dx/dt = a v_pec
-    como = _run(tmp_path, "comoving", True, pos, p / A**1.5, u, cond, pe)
-    phys = _run(tmp_path, "physical", False, A * pos, v_pec + hubble * A * pos, u, cond, pe)
+    como = _run(tmp_path, "comoving", True, pos, p / A**1.5, u, cond, pe, timedep)
+    phys = _run(tmp_path, "physical", False, A * pos, v_pec + hubble * A * pos, u, cond, pe, timedep)
     mc, mp = como.modules[0], phys.modules[0]
     pc, pp = como.particles, phys.particles
     approaching = np.count_nonzero(pp.dAdt > 0)
@@ -95,6 +97,21 @@ def test_comoving_equations_are_the_physical_ones(tmp_path, cond, pe):
     courant_p = 2 * mp.courant * pp.hsml / mp.vsig
     np.testing.assert_allclose(courant_c, courant_p, rtol=1e-12)
     assert math.isfinite(float(np.min(mc.timestep_limit(como, np.arange(n**3)))))
+    if timedep:
+        # d alpha/dt from the physical c, h and div v with the Hubble flow: the same update of the
+        # same alpha over the same physical dt. The comoving form adds the exact 3 H to the peculiar
+        # div v (GADGET's); the physical run's SPH estimate of div (H r) is 3 H only up to the
+        # particle disorder (off by up to 6% of the largest |div v| here), so the reference takes
+        # the SPH div v of the peculiar flow (a third run, v = v_pec) plus 3 H
+        pec = _run(tmp_path, "physical_pec", False, A * pos, v_pec, u, cond, pe, timedep)
+        mp.divv[:] = pec.modules[0].divv + 3.0 * hubble
+        everybody = np.arange(n**3)
+        dt = 20.0 * float(np.median(courant_p))  # long enough for alpha to move (the update is implicit)
+        for sim, module in ((como, mc), (phys, mp)):
+            sim.particles.alpha[:] = 0.5
+            module._kick_alpha(sim, everybody, np.full(n**3, dt))
+        assert np.ptp(pp.alpha) > 0.1  # the source and decay terms matter
+        np.testing.assert_allclose(pc.alpha, pp.alpha, rtol=1e-12)
 
 
 def _wave_run(tmp_path, name, comoving, a0, tau_out, alpha):
@@ -120,7 +137,8 @@ def _wave_run(tmp_path, name, comoving, a0, tau_out, alpha):
     out.write_text("\n".join(repr(t) for t in tau_out) + "\n")
     extra = dict(ComovingIntegrationOn=1, TimeBegin=a0, TimeMax=max(tau_out) * 1.0000001, Omega0=0.3,
                  OmegaLambda=0.7, MaxSizeTimestep=0.02) if comoving else \
-        dict(ComovingIntegrationOn=0, TimeBegin=0.0, TimeMax=max(tau_out) * 1.0000001, MaxSizeTimestep=0.02 * tau_out[-1])
+        dict(ComovingIntegrationOn=0, TimeBegin=0.0, TimeMax=max(tau_out) * 1.0000001,
+             MaxSizeTimestep=0.02 * tau_out[-1])
     params = write_params(
         tmp_path / f"{name}.yml", InitCondFile=str(tmp_path / f"{name}.hdf5"), OutputDir=str(tmp_path / name),
         OutputListOn=1, OutputListFilename=str(out), HubbleParam=0.7, PERIODIC=True, BoxSize=box,
