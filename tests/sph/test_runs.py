@@ -129,7 +129,7 @@ def test_sedov_shock_radius(tmp_path):
     metric (GADGET-4: -2.9%, which is what 50 bins give on our run too: docs/benchmarks.md); at
     48^3 it is met with a margin of one 100-bin width (1.1% of R). The middle of the smoothed
     jump lies outside R (+2.41% at 48^3), the binning-free peak of the Gaussian-smoothed profile
-    inside (-1.84%): all three within 3%. 80 s on 1 thread (loaded machine)."""
+    inside (-1.84%): all three within 3%. 80 s on 1 thread at load 3-4, 310 s at load 10."""
     from gadgetpy.ic.sedov import analytic_radius, shock_front, shock_radius, shock_radius_smoothed
 
     f, _ = run_scene(tmp_path, "sedov.yml", InitCondGenerator="sedov --n 48 --ninject 32")
