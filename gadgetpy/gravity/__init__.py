@@ -180,22 +180,31 @@ def _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsiz
 
 
 def treepm_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize, pmgrid,
-                  asmth=1.25, rcut=4.5, active=None, potential=True):
+                  asmth=1.25, rcut=4.5, active=None, potential=True, ids=None, root=None, comm=None,
+                  domain=None):
     """TreePM accelerations, potentials and tree interaction counts (internal; checked arrays):
     the short-range tree walk (split scale r_s = asmth * cell size, cut at rcut * r_s) plus the
     long-range mesh force of ``pm.pm_forces`` on a mesh of pmgrid cells along the longest side.
-    The mesh part is computed for all particles (also inactive ones: zero for them here)."""
+    The mesh part is computed for all particles (also inactive ones: zero for them here).
+    On several ranks (comm, domain): the distributed tree (``parallel.let``) and the slab mesh."""
     from gadgetpy.gravity import pm
 
     rs = pm.check_split(boxsize, pmgrid, asmth, rcut)
-    acc, pot, nint = tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
-                                 active=active, rsplit=rs, rcut=rcut * rs)
+    several = comm is not None and comm.size > 1
+    if several:
+        from gadgetpy.parallel.let import distributed_tree_forces
+
+        acc, pot, nint = distributed_tree_forces(comm, domain, pos, mass, hsoft, ids, G, mode, theta, alpha,
+                                                 thetamax, aold, boxsize, active, rsplit=rs, rcut=rcut * rs)
+    else:
+        acc, pot, nint = tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                                     active=active, rsplit=rs, rcut=rcut * rs, ids=ids, root=root)
     n = pos.shape[0]
-    if n == 0:
+    if n == 0 and not several:
         return acc, pot, nint
     wrapped = pos - np.floor(pos / boxsize) * boxsize
     with _serial_if_small(n):
-        accl, potl = pm.pm_forces(wrapped, mass, G, boxsize, pmgrid, asmth, potential=potential)
+        accl, potl = pm.pm_forces(wrapped, mass, G, boxsize, pmgrid, asmth, potential=potential, comm=comm)
     if active is not None:
         accl[~active] = 0.0
     acc = acc + accl

@@ -79,10 +79,6 @@ class GravityModule(Module):
         self._pot_pos = None
         self.domain = None
         self.comm = comm_of(sim)
-        if self.treepm and comm_of(sim).size > 1:
-            raise ParameterError(f"{sim.source}: PMGRID = {self.pmgrid} on {comm_of(sim).size} MPI ranks: the distributed "
-                                 "mesh of TreePM is not in this version (run tree gravity with Ewald on several ranks, "
-                                 "PMGRID 0, or TreePM on one rank)")
 
     def setup(self, sim):
         self.domain = getattr(sim, "domain", None)
@@ -107,19 +103,21 @@ class GravityModule(Module):
         p = sim.particles
         aold = self._aold if (self.criterion == 1 and self._have_aold()) else None
         mode = 1 if aold is not None else 0
-        if self.comm.size > 1:
-            from gadgetpy.parallel.let import distributed_tree_forces
-
-            return distributed_tree_forces(self.comm, self.domain, p.pos, p.mass, self._hsoft(sim), p.ids,
-                                           float(sim.units.G), mode, self.theta, self.errtol, self.thetamax, aold,
-                                           self._boxsize(sim), active_mask)
         if self.treepm:
             # the mesh force of all particles every step (GADGET computes it on its own, longer step)
             from gadgetpy.gravity import treepm_forces
 
             return treepm_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
                                  self.errtol, self.thetamax, aold, self._boxsize(sim), self.pmgrid,
-                                 self.asmth, self.rcut, active=active_mask)
+                                 self.asmth, self.rcut, active=active_mask, ids=p.ids,
+                                 root=self.domain.root if self.domain is not None else None, comm=self.comm,
+                                 domain=self.domain)
+        if self.comm.size > 1:
+            from gadgetpy.parallel.let import distributed_tree_forces
+
+            return distributed_tree_forces(self.comm, self.domain, p.pos, p.mass, self._hsoft(sim), p.ids,
+                                           float(sim.units.G), mode, self.theta, self.errtol, self.thetamax, aold,
+                                           self._boxsize(sim), active_mask)
         return tree_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
                            self.errtol, self.thetamax, aold, self._boxsize(sim), active=active_mask, ids=p.ids,
                            root=self.domain.root if self.domain is not None else None)

@@ -14,9 +14,11 @@ What this module does (one call, all particles):
    mesh whose nodes sit at i * h (h = cell size; cells are cubic, GADGET-4's convention for
    stretched boxes: n_k = PMGRID * L_k / max(L)), and again onto a second mesh shifted by h/2
    along every axis (interlacing: Hockney & Eastwood 1988 sect. 7-8; Sefusatti et al. 2016);
-   serial numba loops (deterministic);
-2. real-to-complex FFTs (scipy.fft.rfftn, pocketfft; threaded over independent 1D transforms,
-   deterministic); the shifted mesh's transform is phase-shifted by exp(-i k.s) and the two
+   the masses are added in integer units (``assign_fixed``), exact in any order, so the mesh is
+   the same on any number of MPI ranks (the slab layout is in ``pm_forces``);
+2. real-to-complex FFTs (scipy.fft, pocketfft: one-dimensional transforms along z, y, then x,
+   threaded over independent lines, deterministic); the shifted mesh's transform is
+   phase-shifted by exp(-i k.s) and the two
    are averaged, which cancels the odd aliases of the assignment;
 3. multiplication by the Green's function above and deconvolution by the TSC window squared
    (one window for the assignment, one for the interpolation): divide by
@@ -110,29 +112,6 @@ def _cic_weights(x, inv_h, n):
     return i, j, f
 
 
-@njit(cache=True)
-def cic_assign(pos, mass, inv_h, n0, n1, n2):
-    """Mass per mesh node (CIC, nodes at i h), serial: the same bits on every run."""
-    grid = np.zeros((n0, n1, n2))
-    for p in range(pos.shape[0]):
-        i0, i1, fx = _cic_weights(pos[p, 0], inv_h, n0)
-        j0, j1, fy = _cic_weights(pos[p, 1], inv_h, n1)
-        k0, k1, fz = _cic_weights(pos[p, 2], inv_h, n2)
-        m = mass[p]
-        gx = 1.0 - fx
-        gy = 1.0 - fy
-        gz = 1.0 - fz
-        grid[i0, j0, k0] += m * gx * gy * gz
-        grid[i0, j0, k1] += m * gx * gy * fz
-        grid[i0, j1, k0] += m * gx * fy * gz
-        grid[i0, j1, k1] += m * gx * fy * fz
-        grid[i1, j0, k0] += m * fx * gy * gz
-        grid[i1, j0, k1] += m * fx * gy * fz
-        grid[i1, j1, k0] += m * fx * fy * gz
-        grid[i1, j1, k1] += m * fx * fy * fz
-    return grid
-
-
 @njit(parallel=True, cache=True)
 def cic_interpolate(pos, grids, inv_h):
     """Values of the meshes grids (nf, n0, n1, n2) at the particles (CIC): (N, nf)."""
@@ -168,30 +147,6 @@ def _tsc_weights(x, inv_h, n):
     i0 = i1 - 1 if i1 > 0 else n - 1
     i2 = i1 + 1 if i1 < n - 1 else 0
     return i0, i1, i2, w0, w1, w2
-
-
-@njit(cache=True)
-def tsc_assign(pos, mass, inv_h, shift, n0, n1, n2):
-    """Mass per mesh node (TSC, nodes at i h + shift), serial: the same bits on every run."""
-    grid = np.zeros((n0, n1, n2))
-    ix = np.empty(3, dtype=np.int64)
-    iy = np.empty(3, dtype=np.int64)
-    iz = np.empty(3, dtype=np.int64)
-    wx = np.empty(3)
-    wy = np.empty(3)
-    wz = np.empty(3)
-    for p in range(pos.shape[0]):
-        ix[0], ix[1], ix[2], wx[0], wx[1], wx[2] = _tsc_weights(pos[p, 0] - shift, inv_h, n0)
-        iy[0], iy[1], iy[2], wy[0], wy[1], wy[2] = _tsc_weights(pos[p, 1] - shift, inv_h, n1)
-        iz[0], iz[1], iz[2], wz[0], wz[1], wz[2] = _tsc_weights(pos[p, 2] - shift, inv_h, n2)
-        m = mass[p]
-        for a in range(3):
-            ma = m * wx[a]
-            for b in range(3):
-                mab = ma * wy[b]
-                for c in range(3):
-                    grid[ix[a], iy[b], iz[c]] += mab * wz[c]
-    return grid
 
 
 @njit(parallel=True, cache=True)
@@ -267,18 +222,76 @@ def _workers():
     return max(1, numba.get_num_threads())
 
 
+@njit(cache=True)
+def assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, inv_unit, order):
+    """Mass per mesh node in integer units of 1 / inv_unit (TSC for order 3, CIC for 2; nodes at
+    i h + shift). Integer sums are exact, so the mesh does not depend on the order in which
+    particles are assigned, nor on how many ranks assign them and add their meshes: the mesh
+    force has the same bits on any number of ranks (the rounding of each contribution to the
+    unit, ~1e-18 of the total mass, is far below the mesh's own error)."""
+    grid = np.zeros((n0, n1, n2), dtype=np.int64)
+    ix = np.empty(3, dtype=np.int64)
+    iy = np.empty(3, dtype=np.int64)
+    iz = np.empty(3, dtype=np.int64)
+    wx = np.zeros(3)
+    wy = np.zeros(3)
+    wz = np.zeros(3)
+    for p in range(pos.shape[0]):
+        if order == 3:
+            ix[0], ix[1], ix[2], wx[0], wx[1], wx[2] = _tsc_weights(pos[p, 0] - shift, inv_h, n0)
+            iy[0], iy[1], iy[2], wy[0], wy[1], wy[2] = _tsc_weights(pos[p, 1] - shift, inv_h, n1)
+            iz[0], iz[1], iz[2], wz[0], wz[1], wz[2] = _tsc_weights(pos[p, 2] - shift, inv_h, n2)
+            npts = 3
+        else:
+            ix[0], ix[1], f = _cic_weights(pos[p, 0] - shift, inv_h, n0)
+            wx[0], wx[1] = 1.0 - f, f
+            iy[0], iy[1], f = _cic_weights(pos[p, 1] - shift, inv_h, n1)
+            wy[0], wy[1] = 1.0 - f, f
+            iz[0], iz[1], f = _cic_weights(pos[p, 2] - shift, inv_h, n2)
+            wz[0], wz[1] = 1.0 - f, f
+            npts = 2
+        m = mass[p] * inv_unit
+        for a in range(npts):
+            ma = m * wx[a]
+            for b in range(npts):
+                mab = ma * wy[b]
+                for c in range(npts):
+                    grid[ix[a], iy[b], iz[c]] += np.int64(np.rint(mab * wz[c]))
+    return grid
+
+
+def _planes(n, size):
+    """First plane of each rank's slab (size + 1 entries): contiguous, near-equal slabs."""
+    return [n * r // size for r in range(size + 1)]
+
+
 def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True, order=3,
-              interlace=True):
-    """Long-range TreePM accelerations (N,3) and potentials (N,) (or None) of all particles.
+              interlace=True, comm=None):
+    """Long-range TreePM accelerations (N,3) and potentials (N,) (or None) of the particles.
 
     pos must lie in the box [0, L_k). Conventions as in the module docstring: the sum with the
     short-range tree part (``gadgetpy.gravity.tree_forces`` with ``rsplit``) gives the Ewald
     accelerations and potentials. order 3 (TSC, default) or 2 (CIC, GADGET's) assignment;
-    interlace: average with the mesh shifted by h/2 (default)."""
+    interlace: average with the mesh shifted by h/2 (default).
+
+    comm: the run's communicator (None: one rank). The mesh is cut into slabs of x-planes, one
+    per rank (FFTW-MPI's layout; our own slab transposes, since mpi4py-fft needs an FFTW build
+    this project cannot install): each rank assigns its particles in integer units and sends
+    every slab to its owner, which adds them (exactly); the forward transform runs along z and
+    y on the slabs, an Alltoallv transposes to y-slabs, then along x; the inverse in reverse. The
+    same sequence of one-dimensional transforms runs on one rank, so the mesh force has the same
+    bits on any number of ranks. The force and potential slabs are then gathered for the
+    interpolation at the particles. Communication and memory per rank are O(mesh) for now (the
+    assignment and interpolation exchange whole slabs); sending only the planes a domain touches
+    is what a large-rank run needs next."""
     import scipy.fft
 
+    from gadgetpy.parallel.comm import SerialComm
+
+    comm = comm if comm is not None else SerialComm()
     L = np.asarray(boxsize, dtype=np.float64).reshape(3)
     shape, h = mesh_shape(L, pmgrid)
+    n0, n1, n2 = shape
     rs = float(asmth) * h
     pos = np.ascontiguousarray(pos, dtype=np.float64)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
@@ -288,26 +301,75 @@ def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True
     ks, gr, phase = _green(shape, L, h, rs, order)
     wk = _workers()
     shifts = (0.0, 0.5 * h) if interlace else (0.0,)
+    P, me = comm.size, comm.rank
+    xs, ys = _planes(n0, P), _planes(n1, P)
+    x0, x1, y0, y1 = xs[me], xs[me + 1], ys[me], ys[me + 1]
+    # the integer unit: a power of two from quantities that are exact on any rank count
+    mmax = float(comm.max(float(mass.max()) if len(mass) else 0.0))
+    ntot = int(comm.sum(len(mass)))
+    unit = 2.0 ** (math.ceil(math.log2(max(mmax * ntot, 1e-300))) - 61)
 
-    def assign(shift):
-        if order == 3:
-            return tsc_assign(pos, mass, inv_h, shift, *shape)
-        return cic_assign(pos - shift, mass, inv_h, *shape)
+    def density_slab(shift):
+        grid = assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, 1.0 / unit, order)
+        if P == 1:
+            return grid.astype(np.float64) * unit, int(grid.sum())
+        counts = np.array([(xs[r + 1] - xs[r]) * n1 * n2 for r in range(P)], dtype=np.int64)
+        got = comm.alltoallv(grid.reshape(-1), counts).reshape(P, x1 - x0, n1, n2)
+        mine = got.sum(axis=0)  # integers: exact in any order
+        return mine.astype(np.float64) * unit, int(comm.sum(int(mine.sum())))
 
-    rhok = scipy.fft.rfftn(assign(0.0), workers=wk)
+    def transpose(a, forward):
+        """x-slabs (nx, n1, m) <-> y-slabs (n0, ny, m) of a complex mesh."""
+        if P == 1:
+            return a
+        if forward:
+            blocks = [a[:, ys[r]:ys[r + 1], :].reshape(-1) for r in range(P)]
+            got = comm.alltoallv(np.concatenate(blocks), np.array([len(b) for b in blocks], dtype=np.int64))
+            sizes = [(xs[r + 1] - xs[r]) * (y1 - y0) * a.shape[2] for r in range(P)]
+            parts = np.split(got, np.cumsum(sizes)[:-1])
+            return np.concatenate([q.reshape(xs[r + 1] - xs[r], y1 - y0, a.shape[2]) for r, q in enumerate(parts)],
+                                  axis=0)
+        blocks = [a[xs[r]:xs[r + 1], :, :].reshape(-1) for r in range(P)]
+        got = comm.alltoallv(np.concatenate(blocks), np.array([len(b) for b in blocks], dtype=np.int64))
+        sizes = [(x1 - x0) * (ys[r + 1] - ys[r]) * a.shape[2] for r in range(P)]
+        parts = np.split(got, np.cumsum(sizes)[:-1])
+        return np.concatenate([q.reshape(x1 - x0, ys[r + 1] - ys[r], a.shape[2]) for r, q in enumerate(parts)],
+                              axis=1)
+
+    def forward(slab):
+        a = scipy.fft.rfft(slab, axis=2, workers=wk)
+        a = scipy.fft.fft(a, axis=1, workers=wk)
+        return scipy.fft.fft(transpose(a, True), axis=0, workers=wk)
+
+    def backward(b):
+        b = transpose(scipy.fft.ifft(b, axis=0, workers=wk), False)
+        b = scipy.fft.ifft(b, axis=1, workers=wk)
+        return scipy.fft.irfft(b, n=n2, axis=2, workers=wk)
+
+    ysl = slice(y0, y1)
+    gr_s = gr[:, ysl, :]
+    phase_s = phase[:, ysl, :]
+    ks_s = (ks[0], ks[1][:, ysl, :], ks[2])
+    rho0, total_units = density_slab(0.0)
+    rhok = forward(rho0)
     if interlace:
-        rhok = 0.5 * (rhok + scipy.fft.rfftn(assign(shifts[1]), workers=wk) * phase)
-    phik = rhok * gr
+        rhok = 0.5 * (rhok + forward(density_slab(shifts[1])[0]) * phase_s)
+    phik = rhok * gr_s
     nf = 4 if potential else 3
     vals = np.zeros((pos.shape[0], nf))
-    meshes = np.empty((nf,) + shape)
     weight = 1.0 / len(shifts)
     for shift in shifts:
-        ph = phik if shift == 0.0 else phik * np.conj(phase)
+        ph = phik if shift == 0.0 else phik * np.conj(phase_s)
+        slabs = np.empty((nf, x1 - x0, n1, n2))
         for ax in range(3):
-            meshes[ax] = scipy.fft.irfftn(-1j * ks[ax] * ph, s=shape, workers=wk)
+            slabs[ax] = backward(-1j * ks_s[ax] * ph)
         if potential:
-            meshes[3] = scipy.fft.irfftn(ph, s=shape, workers=wk)
+            slabs[3] = backward(ph)
+        if P == 1:
+            meshes = slabs
+        else:  # every rank's slabs, for the interpolation at its particles
+            got = comm.allgatherv(np.ascontiguousarray(np.moveaxis(slabs, 1, 0)))  # (n0, nf, n1, n2)
+            meshes = np.ascontiguousarray(np.moveaxis(got, 1, 0))
         if order == 3:
             tsc_interpolate(pos, meshes, inv_h, shift, vals, weight)
         else:
@@ -316,6 +378,7 @@ def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True
     pot = None
     if potential:
         vol = L[0] * L[1] * L[2]
-        pot = G * (vals[:, 3] + 4.0 * np.pi * rs * rs * mass.sum() / vol
+        total_mass = total_units * unit  # the mass on the mesh, the same bits on any rank count
+        pot = G * (vals[:, 3] + 4.0 * np.pi * rs * rs * total_mass / vol
                    + mass / (math.sqrt(math.pi) * rs))
     return np.ascontiguousarray(acc), pot

@@ -260,14 +260,33 @@ def test_a_particle_without_neighbours_stops_both_ranks_with_its_id(tmp_path):
     assert not list((tmp_path / "o").glob("snap*"))
 
 
+def run_values_on_one_and_two(tmp_path, values):
+    """The run of the parameters ``values`` on 1 rank (OutputDir one/) and on 2 (two/, 2 files)."""
+    from testutils import write_params
+
+    for name in ("one", "two"):
+        params = write_params(tmp_path / f"{name}.yml", OutputDir=str(tmp_path / name),
+                              NumFilesPerSnapshot=1 + (name == "two"), **values)
+        if name == "one":
+            gadgetpy("run", str(params), "--quiet")
+        else:
+            r = run_mpi(["-m", "gadgetpy", "run", str(params), "--quiet"], timeout=900)
+            assert r.returncode == 0, r.stderr
+
+
+def cosmo_box_ics(path, n, *extra):
+    """LCDM ICs (50 Mpc/h, 2LPT at z = 49) of n^3 particles (more options: extra)."""
+    gadgetpy("ic", "cosmo-box", "--n", str(n), "--box", "50000", "--redshift", "49", "--seed", "1", "--omega0", "0.3",
+             "--omega-lambda", "0.7", "--hubble-param", "0.7", "--sigma8", "0.8", "--ns", "0.96", "--lpt", "2",
+             *extra, "-o", str(path))
+    return path
+
+
 def test_comoving_gas_and_dark_matter_box_on_two_ranks_equals_one_rank(tmp_path):
     # LCDM box, 2 x 8^3 particles (gas + dark matter, 2LPT at z = 49) to a = 0.08, tree gravity
     # with Ewald, comoving SPH with the limiter: the module state that travels with the particles
     # (the comoving hydro kick's h, s and ticks) and two particle types through the exchange
-    ics = tmp_path / "box.hdf5"
-    gadgetpy("ic", "cosmo-box", "--n", "8", "--box", "50000", "--redshift", "49", "--seed", "1", "--omega0", "0.3",
-             "--omega-lambda", "0.7", "--omega-baryon", "0.045", "--hubble-param", "0.7", "--sigma8", "0.8",
-             "--ns", "0.96", "--lpt", "2", "--temperature", "0", "-o", str(ics))
+    ics = cosmo_box_ics(tmp_path / "box.hdf5", 8, "--omega-baryon", "0.045", "--temperature", "0")
     values = dict(InitCondFile=str(ics), SnapshotFileBase="snap", ComovingIntegrationOn=1, TimeBegin=0.02,
                   TimeMax=0.08, TimeOfFirstSnapshot=0.02, TimeBetSnapshot=2.0, MaxSizeTimestep=0.025, Omega0=0.3,
                   OmegaLambda=0.7, OmegaBaryon=0.045, HubbleParam=0.7, BoxSize=50000.0, PERIODIC=True,
@@ -277,14 +296,21 @@ def test_comoving_gas_and_dark_matter_box_on_two_ranks_equals_one_rank(tmp_path)
                   SofteningClassOfPartType1=1, SofteningComovingClass0=40.0, SofteningMaxPhysClass0=20.0,
                   SofteningComovingClass1=40.0, SofteningMaxPhysClass1=20.0, TimestepLimiter=1,
                   OUTPUT_IN_DOUBLEPRECISION=True)
-    from testutils import write_params
+    run_values_on_one_and_two(tmp_path, values)
+    assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
 
-    for name in ("one", "two"):
-        params = write_params(tmp_path / f"{name}.yml", OutputDir=str(tmp_path / name), NumFilesPerSnapshot=1 + (
-            name == "two"), **values)
-        if name == "one":
-            gadgetpy("run", str(params), "--quiet")
-        else:
-            r = run_mpi(["-m", "gadgetpy", "run", str(params), "--quiet"], timeout=900)
-            assert r.returncode == 0, r.stderr
+
+def test_treepm_box_on_two_ranks_equals_one_rank(tmp_path):
+    # LCDM dark-matter box (16^3, 2LPT at z = 49) to a = 0.05 with TreePM (PMGRID 16): the slab
+    # mesh (integer assignment, slab transposes, the same 1D transforms on one rank) and the
+    # distributed short-range tree give the 1-rank snapshots bit for bit
+    ics = cosmo_box_ics(tmp_path / "box.hdf5", 16)
+    values = dict(InitCondFile=str(ics), SnapshotFileBase="snap", ComovingIntegrationOn=1, TimeBegin=0.02,
+                  TimeMax=0.05, TimeOfFirstSnapshot=0.02, TimeBetSnapshot=1.5811388300841898, MaxSizeTimestep=0.01,
+                  Omega0=0.3, OmegaLambda=0.7, HubbleParam=0.7, BoxSize=50000.0, PERIODIC=True, SELFGRAVITY=True,
+                  UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5,
+                  TypeOfOpeningCriterion=1, ErrTolForceAcc=0.005, SofteningClassOfPartType1=1,
+                  SofteningComovingClass1=80.0, SofteningMaxPhysClass1=40.0, PMGRID=16,
+                  OUTPUT_IN_DOUBLEPRECISION=True)
+    run_values_on_one_and_two(tmp_path, values)
     assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
