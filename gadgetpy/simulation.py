@@ -573,8 +573,10 @@ class Simulation:
         """cpu.txt: seconds per part (on several ranks: the mean and the largest over the ranks,
         so that the imbalance shows)."""
         path = os.path.join(self.output_dir, "cpu.txt")
-        names = list(self.timings)
-        values = np.array([self.wall_used()] + [self.timings[k] for k in names])
+        names = list(self.timings) + ["communication (MPI calls, waiting included)", "megabytes sent"]
+        comm = self.comm
+        values = np.array([self.wall_used()] + [self.timings[k] for k in names[:-2]]
+                          + [comm.seconds, comm.bytes_sent / 1e6])
         per_rank = self.comm.allgather(values)
         if not self.comm.is_root:
             return

@@ -41,6 +41,8 @@ class SerialComm:
     size = 1
     is_root = True
     mpi = None
+    seconds = 0.0  # time spent in communication (MPIComm measures it)
+    bytes_sent = 0
 
     def sum(self, x):
         return x
@@ -93,6 +95,8 @@ class MPIComm:
 
         self.mpi = MPI
         self.comm = comm
+        self.seconds = 0.0  # wall time inside collective calls (waiting for slower ranks included)
+        self.bytes_sent = 0  # payload of alltoallv / allgatherv / gatherv sent by this rank
         self.rank = comm.Get_rank()
         self.size = comm.Get_size()
         self.is_root = self.rank == 0
@@ -130,6 +134,7 @@ class MPIComm:
         if counts.shape != (self.size,) or int(counts.sum()) != len(rows):
             raise ValueError("alltoallv: counts must have one entry per rank and add up to the rows")
         rowbytes = rows.dtype.itemsize * int(np.prod(rows.shape[1:], dtype=np.int64))
+        self.bytes_sent += int((counts.sum() - counts[self.rank]) * rowbytes)
         recv_counts = np.empty(self.size, dtype=np.int64)
         self.comm.Alltoall(counts, recv_counts)
         out = np.empty((int(recv_counts.sum()),) + rows.shape[1:], dtype=rows.dtype)
@@ -167,6 +172,7 @@ class MPIComm:
     def allgatherv(self, rows):
         rows = np.ascontiguousarray(rows)
         rowbytes = rows.dtype.itemsize * int(np.prod(rows.shape[1:], dtype=np.int64))
+        self.bytes_sent += int(rows.nbytes) * (self.size - 1)
         counts = np.array(self.comm.allgather(len(rows)), dtype=np.int64)
         out = np.empty((int(counts.sum()),) + rows.shape[1:], dtype=rows.dtype)
         rb = counts * rowbytes
@@ -216,6 +222,24 @@ class MPIComm:
     def abort(self, code=1):
         self.comm.Abort(code)
 
+
+def _timed(method):
+    """Accumulate the wall time of a collective call in ``self.seconds``."""
+    import functools
+    import time
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
+    return wrapper
+
+
+for _name in ("sum", "min", "max", "exact_sum", "alltoallv", "allgatherv", "gatherv", "allgather", "bcast", "barrier"):
+    setattr(MPIComm, _name, _timed(getattr(MPIComm, _name)))
 
 _WORLD = None
 

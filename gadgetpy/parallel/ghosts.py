@@ -117,8 +117,35 @@ class Ghosts:
 
     def send(self, *arrays):
         """The ghosts' values of each array (aligned with my gas), in the receiving order: by
-        source rank, then the source's own order."""
-        return [self.comm.alltoallv(np.ascontiguousarray(np.asarray(a)[self.order]), self.counts) for a in arrays]
+        source rank, then the source's own order. All arrays travel in one Alltoallv: packed as
+        8-byte columns (integers by their bits, booleans as 0/1), unpacked to their dtypes."""
+        cols, layout = [], []
+        for a in arrays:
+            a = np.asarray(a)
+            sel = a[self.order]
+            width = int(np.prod(a.shape[1:], dtype=np.int64))
+            if a.dtype == np.bool_:
+                sel = sel.astype(np.float64)
+            elif a.dtype.itemsize == 8 and a.dtype != np.float64:
+                sel = sel.view(np.float64)
+            else:
+                sel = sel.astype(np.float64, copy=False)
+            cols.append(sel.reshape(len(sel), width))
+            layout.append((a.dtype, a.shape[1:], width))
+        packed = np.ascontiguousarray(np.hstack(cols)) if cols else np.zeros((len(self.order), 0))
+        got = self.comm.alltoallv(packed, self.counts)
+        out, k = [], 0
+        for dtype, shape, width in layout:
+            block = np.ascontiguousarray(got[:, k:k + width])
+            k += width
+            if dtype == np.bool_:
+                block = block != 0.0
+            elif dtype.itemsize == 8 and dtype != np.float64:
+                block = block.view(dtype)
+            else:
+                block = block.astype(dtype)
+            out.append(block.reshape((len(got),) + tuple(shape)))
+        return out
 
     def widen(self, reach_needed, reach_had):
         """Collective: do any targets need a larger layer than they had? Returns the bool mask
