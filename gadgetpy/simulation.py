@@ -590,6 +590,10 @@ class Simulation:
                 for k, name in enumerate(["total"] + names):
                     extra = f" {largest[k]:.6g}" if self.comm.size > 1 else ""
                     f.write(f"{name.replace(' ', '_')} {mean[k]:.6g}{extra}\n")
+                if self.comm.size > 1:
+                    compute = per_rank[:, 0] - per_rank[:, -2]  # total minus time in MPI calls
+                    f.write(f"imbalance_(largest/mean_of_total_minus_communication) "
+                            f"{compute.max() / max(compute.mean(), 1e-300):.4g}\n")
 
     def close(self):
         for log in (self.energy_log, self.info_log, self.timings_log):

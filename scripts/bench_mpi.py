@@ -18,7 +18,18 @@ sitting (``--label`` and ``--append FILE`` collect the lines of several runs in 
 
 ``traffic``: on the ranks given, the bytes sent per rank and force computation against the
 particles per rank, for N from 1e4 to 1e6 (a fit of bytes ~ (N/P)^alpha).
+
+``run``: whole runs of ``gadgetpy run`` (this script launches them: 1 rank with one thread, then
+``mpiexec -n 2``, alternating, ``--repeats`` times) of a gravity-only Plummer sphere of
+``--n`` particles or of a 64^3 Sedov lattice (``--scene sedov``), ``--steps`` steps each with all
+particles active; prints the wall time per step (median, compile and start-up excluded: the
+run's own cpu.txt total), the speedup, the time in MPI calls and the imbalance from cpu.txt.
+
+    python scripts/bench_mpi.py run --scene plummer --n 1000000 --steps 3
+    python scripts/bench_mpi.py run --scene sedov --n 64 --steps 5
 """
+import shutil
+import subprocess
 import argparse
 import json
 import os
@@ -118,15 +129,113 @@ def traffic(args):
         print(f"fit: bytes sent per rank ~ (N/P)^{alpha:.2f}")
 
 
+RUN_PLUMMER = """InitCondFile: {ics}
+OutputDir: {out}
+TimeBegin: 0.0
+TimeMax: 1.0
+TimeBetSnapshot: 0.0
+MaxSizeTimestep: 0.0001
+UnitLength_in_cm: 1.0
+UnitMass_in_g: 1.0
+UnitVelocity_in_cm_per_s: 1.0
+GravityConstantInternal: 1.0
+SELFGRAVITY: true
+TypeOfOpeningCriterion: 1
+ErrTolForceAcc: 0.005
+SofteningComovingClass1: 0.01
+SofteningMaxPhysClass1: 0.01
+SofteningClassOfPartType1: 1
+"""
+
+RUN_SEDOV = """InitCondFile: {ics}
+OutputDir: {out}
+TimeBegin: 0.0
+TimeMax: 0.1
+TimeBetSnapshot: 0.0
+MaxSizeTimestep: 0.0001
+BoxSize: 1.0
+PERIODIC: true
+GAMMA: 1.6666666666666667
+DesNumNgb: 64
+MaxNumNgbDeviation: 2
+ArtBulkViscConst: 1.0
+CourantFac: 0.15
+TimestepLimiter: 1
+UnitLength_in_cm: 1.0
+UnitMass_in_g: 1.0
+UnitVelocity_in_cm_per_s: 1.0
+"""
+
+
+def read_cpu(path):
+    out = {}
+    for line in open(path):
+        if line.startswith("#"):
+            continue
+        name, *values = line.split()
+        out[name] = [float(v) for v in values]
+    return out
+
+
+def run(args):
+    work = os.path.abspath(args.workdir)
+    os.makedirs(work, exist_ok=True)
+    ics = os.path.join(work, f"{args.scene}_{args.n}.hdf5")
+    py = sys.executable
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=os.path.join(HERE, ".."))
+    if not os.path.exists(ics):
+        scene = ["plummer", "--n", str(args.n), "--seed", "1"] if args.scene == "plummer" else \
+            ["sedov", "--n", str(args.n), "--ninject", "32"]
+        subprocess.run([py, "-m", "gadgetpy", "ic", *scene, "-o", ics], check=True, env=env)
+    template = RUN_PLUMMER if args.scene == "plummer" else RUN_SEDOV
+    mpiexec = os.path.join(os.path.dirname(py), "mpiexec")
+    rows = {1: [], 2: []}
+    for rep in range(args.repeats):
+        for ranks in (1, 2):
+            out = os.path.join(work, f"out_{ranks}")
+            shutil.rmtree(out, ignore_errors=True)
+            params = os.path.join(work, f"run_{ranks}.yml")
+            with open(params, "w") as f:
+                f.write(template.format(ics=ics, out=out))
+            command = [py, "-m", "gadgetpy", "run", params, "--quiet", "--steps", str(args.steps)]
+            if ranks > 1:
+                command = [mpiexec, "-n", str(ranks)] + command
+            subprocess.run(command, check=True, env=env)
+            cpu = read_cpu(os.path.join(out, "cpu.txt"))
+            # the wall time of each step (rank 0's: it waits for the others at every collective),
+            # without the first (numba cache loading, first geometric pass of the relative criterion)
+            steps = np.loadtxt(os.path.join(out, "timings.txt"), ndmin=2)[1:, 3]
+            cpu["step"] = [float(np.median(steps))]
+            rows[ranks].append(cpu)
+            print(f"repeat {rep} ranks {ranks}: median step {cpu['step'][0]:.4g} s, run total {cpu['total']} s, "
+                  f"load {os.getloadavg()[0]:.2f}", flush=True)
+    med = lambda ranks, key, col=-1: float(np.median([r[key][col] for r in rows[ranks]]))  # noqa: E731
+    comm_key = next(k for k in rows[2][0] if k.startswith("communication"))
+    imb_key = next(k for k in rows[2][0] if k.startswith("imbalance"))
+    t1, t2 = med(1, "step"), med(2, "step")
+    result = {"scene": args.scene, "n": args.n, "steps": args.steps, "repeats": args.repeats,
+              "step_1rank_s": t1, "step_2ranks_s": t2, "speedup": t1 / t2,
+              "communication_2ranks_s": med(2, comm_key), "communication_fraction": med(2, comm_key) / med(2, "total"),
+              "imbalance": med(2, imb_key, 0), "megabytes_sent_per_rank": med(2, "megabytes_sent", 0),
+              "load_end": os.getloadavg()[0]}
+    print(json.dumps(result))
+    if args.append:
+        with open(args.append, "a") as f:
+            f.write(json.dumps(result) + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("what", choices=["gravity", "traffic"])
+    ap.add_argument("what", choices=["gravity", "traffic", "run"])
+    ap.add_argument("--scene", choices=["plummer", "sedov"], default="plummer")
+    ap.add_argument("--steps", type=int, default=3)
+    ap.add_argument("--workdir", default="bench_mpi_runs")
     ap.add_argument("--n", type=int, default=1000000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--label", default="")
     ap.add_argument("--append", default=None)
     args = ap.parse_args()
-    {"gravity": gravity, "traffic": traffic}[args.what](args)
+    {"gravity": gravity, "traffic": traffic, "run": run}[args.what](args)
 
 
 if __name__ == "__main__":

@@ -232,8 +232,8 @@ class SPHModule(Module):
         log2 h in steps of 2^(1/8) (integer counts: the same cells on any rank count)."""
         h = sim.particles.hsml
         q = np.floor(8.0 * np.log2(np.maximum(h, 1e-300))).astype(np.int64) if len(h) else np.zeros(0, np.int64)
-        lo = int(comm_of(sim).min(int(q.min()) if len(q) else 1 << 40))
-        hi = int(comm_of(sim).max(int(q.max()) if len(q) else -(1 << 40)))
+        ends = comm_of(sim).max(np.array([-q.min(), q.max()] if len(q) else [-(1 << 40), -(1 << 40)], dtype=np.int64))
+        lo, hi = -int(ends[0]), int(ends[1])
         if lo > hi:
             return 1.0
         counts = comm_of(sim).sum(np.bincount(q - lo, minlength=hi - lo + 1).astype(np.int64))
@@ -245,12 +245,13 @@ class SPHModule(Module):
         if pos is None:
             pos, ids = p.pos[self.gas], p.ids[self.gas]
         bounds = self._gas_bounds(sim)
-        max_cells = max(8 * int(comm_of(sim).sum(self.ng)), 64)
+        max_cells = max(8 * self.ng_total, 64)
         return Grid(pos, sim.boxsize, self.cell_size, max_cells=max_cells, ids=ids, bounds=bounds)
 
     def _density(self, sim, mask, vpred, grid=None, weight=None):
         p = sim.particles
         self.cell_size = self._cell_size(sim)
+        self.ng_total = int(comm_of(sim).sum(self.ng))  # (for the grids of this step)
         out = {"h": p.hsml, "rho": p.rho, "f": self.f, "divv": self.divv, "curl": self.curl,
                "nngb": self.nngb}
         if weight is not None:
