@@ -82,6 +82,15 @@ def _cube_hilbert(top_key):
     return out
 
 
+def _segments(weights, size):
+    """Rank of each item of a sequence cut into ``size`` contiguous pieces of equal weight."""
+    cum = np.cumsum(weights)
+    total = cum[-1] if len(cum) else 0.0
+    if total <= 0:
+        return np.zeros(len(weights), dtype=np.int64)
+    return np.minimum((size * (cum - 0.5 * weights) / total).astype(np.int64), size - 1)
+
+
 def root_cube(comm, pos, box):
     """(origin, side) of the root cube: the periodic box, or the particles' bounding cube with
     ROOT_SLACK (so that it survives many steps of motion)."""
@@ -109,11 +118,12 @@ def wrapped(pos, box):
 class Domain:
     """The decomposition of one run (identical on every rank)."""
 
-    def __init__(self, comm, box, top_node_factor=8.0, imbalance_limit=1.1):
+    def __init__(self, comm, box, top_node_factor=8.0, imbalance_limit=1.1, memory_limit=1.5):
         self.comm = comm
         self.box = None if box is None else np.asarray(box, dtype=np.float64).reshape(3)
         self.top_node_factor = float(top_node_factor)
         self.imbalance_limit = float(imbalance_limit)
+        self.memory_limit = float(memory_limit)
         self.root = None
         self.decompositions = 0
         self.exchanged = 0  # particles sent to other ranks, in total
@@ -177,12 +187,16 @@ class Domain:
         leaf = self.top_leaf_of(keys)
         w = np.ones(len(keys)) if work is None else np.asarray(work, dtype=np.float64)
         leaf_work = comm.exact_sum(np.bincount(leaf, weights=w, minlength=ntop))
-        # the top leaves in Peano-Hilbert order, cut into equal-work segments
+        # the top leaves in Peano-Hilbert order, cut into equal-work segments; if that puts more
+        # than memory_limit x the mean particle number on a rank, cut by a blend of work and
+        # particle number instead (GADGET-4 balances both too)
         ph = np.argsort(_cube_hilbert(self.top_key), kind="stable")
-        cum = np.cumsum(leaf_work[ph])
-        total = cum[-1] if ntop else 0.0
-        owner_ph = np.minimum((comm.size * (cum - 0.5 * leaf_work[ph]) / max(total, 1e-300)).astype(np.int64),
-                              comm.size - 1) if total > 0 else np.zeros(ntop, dtype=np.int64)
+        owner_ph = _segments(leaf_work[ph], comm.size)
+        counts = self.top_count[ph].astype(np.float64)
+        per_rank = np.bincount(owner_ph, weights=counts, minlength=comm.size)
+        if per_rank.max() > self.memory_limit * max(per_rank.mean(), 1.0) and leaf_work.sum() > 0:
+            blend = 0.5 * leaf_work[ph] / leaf_work.sum() + 0.5 * counts / max(counts.sum(), 1.0)
+            owner_ph = _segments(blend, comm.size)
         self.owner = np.empty(ntop, dtype=np.int64)
         self.owner[ph] = owner_ph
         self.ph_order = ph

@@ -57,6 +57,7 @@ from gadgetpy.sph.forces import compute_forces
 from gadgetpy.sph.neighbours import Grid, reach_radius
 
 FIRST_RADIUS = 1.1  # the density loop's first search radius, in units of the guessed h
+SPH_PAIR_COST = 10.0  # cost of a neighbour pair (both loops) in gravity interactions (domain balance)
 
 DENSITY_KEYS = ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh")
 # per-particle state kept between steps (and in restart files): grad-h factor, div v, |curl v|,
@@ -141,6 +142,8 @@ class SPHModule(Module):
         self.ng = ng
         self.gas = p.slice(0)
         self.comm = comm_of(sim)
+        self._pairs = None  # neighbour pairs of the last force loop (domain balance)
+        self._n_all = p.n
         self.ghosts = None
         if comm_of(sim).size > 1:
             from gadgetpy.parallel.ghosts import Ghosts
@@ -411,6 +414,10 @@ class SPHModule(Module):
             if not self.isothermal:
                 p.dAdt[act] = (self.gamma - 1.0) / rho_eos[act] ** (self.gamma - 1.0) * (dvisc[act] + dcond[act])
         self.stats["interactions"] += float(nngb[act].sum())
+        if self._pairs is None or len(self._pairs) != self.ng:
+            self._pairs = np.full(self.ng, float(self.ndes))
+        self._pairs[act] = nngb[act]
+        self._n_all = sim.particles.n
         self.stats["updates"] += int(act.size)
 
     def _force_loop(self, sim, grid, mask, vpred, mass, h, rho, pterm, csnd, avisc, u_pred, pres, xw, cpe,
@@ -440,7 +447,7 @@ class SPHModule(Module):
         return tuple(a[:n] for a in out)
 
     def local_arrays(self):
-        names = list(STATE_KEYS) + ["lag"]
+        names = list(STATE_KEYS) + ["lag"] + (["_pairs"] if self._pairs is not None else [])
         if self.comoving:
             names += ["hacc", "hscale", "ti_vel"]
         return {k: (getattr(self, k), "gas") for k in names}
@@ -450,9 +457,17 @@ class SPHModule(Module):
         p = sim.particles
         self.ng = int(p.npart[0])
         self.gas = p.slice(0)
+        self._n_all = p.n
 
     def work(self):
-        return None
+        """Neighbour pairs of each gas particle's last force loop, in units of gravity
+        interactions (a pair of the two SPH loops costs about ten tree interactions here:
+        ~65 ns against ~6.5 ns, docs/benchmarks.md), zero for the other types."""
+        if self._pairs is None:
+            return None
+        w = np.zeros(self._n_all)
+        w[self.gas] = SPH_PAIR_COST * self._pairs
+        return w
 
     def _predicted_entropy(self, sim):
         p = sim.particles
