@@ -188,15 +188,17 @@ class Domain:
         w = np.ones(len(keys)) if work is None else np.asarray(work, dtype=np.float64)
         leaf_work = comm.exact_sum(np.bincount(leaf, weights=w, minlength=ntop))
         # the top leaves in Peano-Hilbert order, cut into equal-work segments; if that puts more
-        # than memory_limit x the mean particle number on a rank, cut by a blend of work and
-        # particle number instead (GADGET-4 balances both too)
+        # than memory_limit x the mean particle number on a rank, by a blend of work and particle
+        # number with as much work in it as the cap allows (GADGET-4 balances both too)
         ph = np.argsort(_cube_hilbert(self.top_key), kind="stable")
-        owner_ph = _segments(leaf_work[ph], comm.size)
         counts = self.top_count[ph].astype(np.float64)
-        per_rank = np.bincount(owner_ph, weights=counts, minlength=comm.size)
-        if per_rank.max() > self.memory_limit * max(per_rank.mean(), 1.0) and leaf_work.sum() > 0:
-            blend = 0.5 * leaf_work[ph] / leaf_work.sum() + 0.5 * counts / max(counts.sum(), 1.0)
-            owner_ph = _segments(blend, comm.size)
+        wfrac = leaf_work[ph] / max(leaf_work.sum(), 1e-300)
+        cfrac = counts / max(counts.sum(), 1.0)
+        for alpha in (1.0, 0.75, 0.5, 0.25, 0.0):  # the most work-balanced cut within the memory cap
+            owner_ph = _segments(alpha * wfrac + (1.0 - alpha) * cfrac, comm.size)
+            per_rank = np.bincount(owner_ph, weights=counts, minlength=comm.size)
+            if per_rank.max() <= self.memory_limit * max(per_rank.mean(), 1.0):
+                break
         self.owner = np.empty(ntop, dtype=np.int64)
         self.owner[ph] = owner_ph
         self.ph_order = ph
