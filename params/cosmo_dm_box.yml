@@ -1,9 +1,12 @@
-# Runs (comoving integration and TreePM are in), but slowly: TreePM's short-range walk costs ~100-300 us
-# per particle here (docs/benchmarks.md), so the 64^3 run to z = 0 has not been done yet.
+# Cost (docs/cosmology.md): ~2.4 CPU-s per step of all 262144 particles at z = 49-20 (2 threads); the
+# run to z = 0 did not finish in a session on the shared 2-core machine (it got 0.3 cores); the same
+# box at 32^3 (params as below with --n 32, PMGRID 64, softening 40 / 20 kpc/h) is the stand-in.
 # Dark-matter-only LambdaCDM box: 64^3 particles, 50 Mpc/h, 2LPT ICs at z = 49 (Eisenstein &
 # Hu 1998 P(k) with baryon wiggles, sigma8 0.8, ns 0.96), run to z = 0.
 # Checks: python scripts/power_spectrum.py output_cosmo_dm/snapshot_000.hdf5 --compare --no-shot-noise
 #         python scripts/mass_function.py output_cosmo_dm/snapshot_NNN.hdf5   (FOF b = 0.2, Jenkins 2001)
+#         python scripts/cosmo_box_check.py output_cosmo_dm/snapshot_000.hdf5 output_cosmo_dm/snapshot_018.hdf5 \
+#                --transfer-omega-baryon 0.045     (growth of the large-scale modes, FOF mass function)
 InitCondFile: cosmo_dm_ics.hdf5
 InitCondGenerator: "cosmo-box --n 64 --box 50000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2"
 OutputDir: output_cosmo_dm
@@ -32,4 +35,5 @@ ErrTolTheta: 0.5
 SofteningClassOfPartType1: 1
 SofteningComovingClass1: 20.0      # 1/40 of the mean spacing 781 kpc/h
 SofteningMaxPhysClass1: 10.0
-PMGRID: 64                         # TreePM mesh (GADGET-4 Config option)
+PMGRID: 128                        # TreePM mesh, 2 N^(1/3) (GADGET-4 Config option; its DM-L50-N128
+                                   # example uses 3 N^(1/3)): 3x cheaper short-range walk than PMGRID 64

@@ -2,9 +2,12 @@
 particle, for uniform and clustered periodic boxes, PMGRID = N^(1/3) and 2 N^(1/3), ASMTH 1.25,
 RCUT 4.5, relative criterion ErrTolForceAcc 0.005 (the cosmological default), and tree + Ewald
 in the same run for the ratio. Times: whole accelerations() call (tree build, geometric first
-pass, relative pass, mesh), median of repeats, compile excluded (a warm-up call first).
+pass, relative pass, mesh), median of repeats, compile excluded (a warm-up call first); wall
+and CPU time of the process (on a shared machine the CPU time is the fairer measure; with
+NUMBA_NUM_THREADS=1 it is the one thread's time).
 
     python scripts/bench_treepm.py [--sizes 32 64] [--repeats 3] [--ewald-max 32]
+    PYTHONPATH=/path/to/other/checkout python scripts/bench_treepm.py ...   (before/after)
 """
 import argparse
 import time
@@ -31,11 +34,14 @@ def clustered(n, rng):
 def timed(fn, repeats):
     fn()
     ts = []
+    cs = []
     for _ in range(repeats):
         t = time.perf_counter()
+        c = time.process_time()
         out = fn()
         ts.append(time.perf_counter() - t)
-    return float(np.median(ts)), out
+        cs.append(time.process_time() - c)
+    return float(np.median(ts)), float(np.median(cs)), out
 
 
 def main():
@@ -45,8 +51,8 @@ def main():
     ap.add_argument("--ewald-max", type=int, default=32, help="largest N^(1/3) also run with tree+Ewald")
     args = ap.parse_args()
     rng = np.random.default_rng(1)
-    print("| N | scene | method | wall [s] | us/particle | median err | p99 err |")
-    print("|---|---|---|---|---|---|---|")
+    print("| N | scene | method | wall [s] | CPU [s] | CPU us/particle | median err | p99 err |")
+    print("|---|---|---|---|---|---|---|---|")
     for s in args.sizes:
         n = s**3
         for name, maker in (("uniform", uniform), ("clustered", clustered)):
@@ -59,10 +65,10 @@ def main():
             if s <= args.ewald_max:
                 runs.append(("tree+Ewald", {}))
             for label, kw in runs:
-                dt, a = timed(lambda: accelerations(pos, m, eps, boxsize=1.0, errtol=0.005, **kw),
+                dt, ct, a = timed(lambda: accelerations(pos, m, eps, boxsize=1.0, errtol=0.005, **kw),
                               args.repeats)
                 rel = np.linalg.norm(a[tg] - ref, axis=1) / np.linalg.norm(ref, axis=1)
-                print(f"| {s}^3 | {name} | {label} | {dt:.3f} | {1e6 * dt / n:.1f} | "
+                print(f"| {s}^3 | {name} | {label} | {dt:.3f} | {ct:.3f} | {1e6 * ct / n:.1f} | "
                       f"{np.median(rel):.2e} | {np.percentile(rel, 99):.2e} |", flush=True)
 
 

@@ -1,0 +1,189 @@
+#!/usr/bin/env python3
+"""The dark-matter box checks (issue 4): large-scale P(k) growth and the FOF mass function.
+
+    python scripts/cosmo_box_check.py IC_SNAPSHOT FINAL_SNAPSHOT [--transfer-omega-baryon 0.045]
+                                      [--plot-pk pk.png] [--plot-mf mf.png] [--bins 4]
+
+1. Power spectrum: P(k) of both snapshots (TSC, interlaced, window-deconvolved, mesh 2 N^(1/3);
+   Poisson shot noise subtracted at the end, not in the lattice ICs, which have almost none;
+   at the fundamental modes it is < 1e-3 of P). Per shell of width 2 pi / L:
+       R_end = P_end / (P_lin D(a_end)^2),   R_ic = P_ic / (P_lin D(a_ic)^2),
+       growth ratio G = R_end / R_ic = (P_end / P_ic) / (D(a_end) / D(a_ic))^2.
+   R_end alone scatters by the realisation's cosmic variance, sqrt(2 / nmodes) (50% in the
+   first shell); G compares the same modes at both times, so that variance cancels and what is
+   left is the departure from linear growth (mode coupling, growing with k). Checked: |G - 1|
+   < 5% in the first --bins shells.
+2. Mass function: FOF (b = 0.2, at least --min-len particles) of the final snapshot, dn/dlnM in
+   bins of 0.25 dex against Sheth & Tormen 1999 and Jenkins et al. 2001 for the same linear
+   P(k). Expected scatter of the counts N_i about the fit: Poisson, sqrt(N_fit), plus sample
+   variance b(M) sigma_box N_fit (Hu & Kravtsov 2003), b the Sheth, Mo & Tormen 2001 bias and
+   sigma_box the linear rms density in a sphere of the box volume (an upper estimate: a periodic
+   box has no k < 2 pi / L modes). Printed: per-bin pulls (N - N_fit) / scatter and chi^2.
+"""
+import argparse
+import math
+import sys
+
+import numpy as np
+
+
+def _particles(path):
+    from gadgetpy.io import formats
+
+    data = formats.read_file(path)
+    types = data.types()
+    pos = np.concatenate([data.particles[t]["Coordinates"] for t in types]).astype(np.float64)
+    return data, pos
+
+
+def power_growth(ic_path, end_path, omega_b=None, sigma8=0.8, ns=0.96):
+    """Per shell: k [h/Mpc], nmodes, P_end, P_lin D_end^2, R_end, R_ic, G (see the docstring)."""
+    from gadgetpy.analysis.linear import LinearPower, snapshot_cosmology
+    from gadgetpy.analysis.power import measure_power
+
+    out = {}
+    for label, path, shot in (("ic", ic_path, False), ("end", end_path, False)):
+        data, pos = _particles(path)
+        cosmo = snapshot_cosmology(data.header, data.parameters)
+        box = float(data.header["BoxSize"])
+        ngrid = 2 * int(round(len(pos) ** (1.0 / 3.0)))
+        k, pk, nmodes = measure_power(pos, box, ngrid, scheme="tsc", interlace=True, subtract_shot_noise=shot)
+        s = cosmo["mpch_per_length"]
+        ob = cosmo["omega_b"] if omega_b is None else omega_b
+        lin = LinearPower(cosmo["omega0"], ob, cosmo["h"], sigma8=sigma8, ns=ns)
+        out[label] = dict(k=k / s, p=pk * s**3, n=nmodes, plin=lin(k / s) * cosmo["growth"] ** 2, a=cosmo["a"],
+                          npart=len(pos), box=box * s)
+    e, i = out["end"], out["ic"]
+    m = min(len(e["k"]), len(i["k"]))
+    r_end = e["p"][:m] / e["plin"][:m]
+    r_ic = i["p"][:m] / i["plin"][:m]
+    return dict(k=e["k"][:m], n=e["n"][:m], p=e["p"][:m], plin=e["plin"][:m], r_end=r_end, r_ic=r_ic,
+                g=r_end / r_ic, a_end=e["a"], a_ic=i["a"], npart=e["npart"], box=e["box"], p_ic=i["p"][:m],
+                plin_ic=i["plin"][:m])
+
+
+def mass_function(end_path, omega_b=None, sigma8=0.8, ns=0.96, b=0.2, min_len=20, per_decade=4):
+    from gadgetpy.analysis import fof
+    from gadgetpy.analysis import massfunction as mf
+    from gadgetpy.analysis.linear import LinearPower, sigma_of_r, snapshot_cosmology
+    from gadgetpy.io import formats
+
+    data = formats.read_file(end_path)
+    cosmo = snapshot_cosmology(data.header, data.parameters)
+    ptype = data.types()[0]
+    cat = fof.group_catalogue(data, b=b, min_len=min_len, types=(ptype,))
+    mp = float(data.header["MassTable"][ptype]) * cosmo["msunh_per_mass"]
+    masses = np.asarray(cat["GroupMass"], dtype=np.float64) * cosmo["msunh_per_mass"]
+    box = float(data.header["BoxSize"]) * cosmo["mpch_per_length"]
+    volume = box**3
+    lo = math.log10(min_len * mp)
+    hi = math.log10(masses.max()) + 1e-9 if len(masses) else lo + 1.0
+    nb = max(1, int(math.ceil((hi - lo) * per_decade)))
+    edges = 10.0 ** (lo + np.arange(nb + 1) / per_decade)
+    centres, dn, err, counts = mf.binned_mass_function(masses, volume, edges)
+    ob = cosmo["omega_b"] if omega_b is None else omega_b
+    power = LinearPower(cosmo["omega0"], ob, cosmo["h"], sigma8=sigma8, ns=ns)
+    dlnm = np.diff(np.log(edges))
+
+    def expected(fit):
+        # integrate the fit over each bin (Simpson on 9 points in ln M)
+        tot = np.zeros(nb)
+        for j in range(nb):
+            x = np.linspace(math.log(edges[j]), math.log(edges[j + 1]), 9)
+            y = mf.dn_dlnm(power, np.exp(x), cosmo["omega0"], cosmo["growth"], fit=fit)
+            w = np.array([1, 4, 2, 4, 2, 4, 2, 4, 1]) * (x[1] - x[0]) / 3.0
+            tot[j] = np.dot(w, y)
+        return tot * volume
+
+    n_st = expected("sheth-tormen99")
+    n_j = expected("jenkins01")
+    sigma = mf.sigma_of_mass(power, centres, cosmo["omega0"], cosmo["growth"])
+    nu2 = 0.707 * (mf.DELTA_C / sigma) ** 2
+    bias = 1.0 + (nu2 - 1.0) / mf.DELTA_C + 2 * 0.3 / (mf.DELTA_C * (1.0 + nu2**0.3))  # Sheth, Mo & Tormen 2001
+    r_box = (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+    sigma_box = cosmo["growth"] * float(sigma_of_r(power, np.array([r_box]))[0])
+    scatter = np.sqrt(n_st + (bias * sigma_box * n_st) ** 2)
+    return dict(centres=centres, edges=edges, counts=counts, dn=dn, err=err, n_st=n_st, n_j=n_j, dlnm=dlnm,
+                volume=volume, sigma=sigma, bias=bias, sigma_box=sigma_box, scatter=scatter,
+                pull=(counts - n_st) / scatter, z=1.0 / cosmo["a"] - 1.0, ngroups=len(masses), mp=mp,
+                power=power, cosmo=cosmo)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("ic")
+    ap.add_argument("end")
+    ap.add_argument("--transfer-omega-baryon", type=float, default=None,
+                    help="Omega_b of the ICs' transfer function (default: the snapshot's OmegaBaryon)")
+    ap.add_argument("--sigma8", type=float, default=0.8)
+    ap.add_argument("--ns", type=float, default=0.96)
+    ap.add_argument("--bins", type=int, default=4, help="shells checked for |G - 1| < 5%%")
+    ap.add_argument("--min-len", type=int, default=20)
+    ap.add_argument("--plot-pk", default=None)
+    ap.add_argument("--plot-mf", default=None)
+    args = ap.parse_args(argv)
+    pg = power_growth(args.ic, args.end, args.transfer_omega_baryon, args.sigma8, args.ns)
+    print(f"# P(k): {pg['npart']} particles, box {pg['box']:.4g} Mpc/h, a {pg['a_ic']:.4g} -> {pg['a_end']:.4g}")
+    print(f"# {'k[h/Mpc]':>9} {'nmodes':>6} {'P_end':>11} {'P_lin D^2':>11} {'R_end':>7} {'sqrt(2/N)':>9} "
+          f"{'R_ic':>7} {'G=R_end/R_ic':>12}")
+    for j in range(len(pg["k"])):
+        mark = "<" if j < args.bins else " "
+        print(f"{mark} {pg['k'][j]:9.4f} {pg['n'][j]:6d} {pg['p'][j]:11.4e} {pg['plin'][j]:11.4e} "
+              f"{pg['r_end'][j]:7.3f} {math.sqrt(2.0 / pg['n'][j]):9.3f} {pg['r_ic'][j]:7.3f} {pg['g'][j]:12.4f}")
+    worst = np.abs(pg["g"][: args.bins] - 1.0).max()
+    print(f"# first {args.bins} shells: max |G - 1| = {worst:.4f} ({'within' if worst < 0.05 else 'NOT within'} 5%)")
+    mfr = mass_function(args.end, args.transfer_omega_baryon, args.sigma8, args.ns, min_len=args.min_len)
+    print(f"# FOF b = 0.2, >= {args.min_len} particles (particle mass {mfr['mp']:.3e} Msun/h): {mfr['ngroups']} "
+          f"groups at z = {mfr['z']:.3g}; sigma_box {mfr['sigma_box']:.3f}")
+    print(f"# {'M[Msun/h]':>10} {'N':>5} {'N_ST99':>8} {'N_J01':>8} {'scatter':>8} {'pull':>6} {'bias':>5}")
+    for j in range(len(mfr["counts"])):
+        print(f"  {mfr['centres'][j]:10.3e} {mfr['counts'][j]:5d} {mfr['n_st'][j]:8.2f} {mfr['n_j'][j]:8.2f} "
+              f"{mfr['scatter'][j]:8.2f} {mfr['pull'][j]:6.2f} {mfr['bias'][j]:5.2f}")
+    chi2 = float(np.sum(mfr["pull"] ** 2))
+    print(f"# chi^2 vs Sheth-Tormen = {chi2:.2f} for {len(mfr['counts'])} bins; total N = {mfr['counts'].sum()} "
+          f"(ST {mfr['n_st'].sum():.1f}, Jenkins {mfr['n_j'].sum():.1f})")
+    if args.plot_pk or args.plot_mf:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    if args.plot_pk:
+        fig, (ax, bx) = plt.subplots(2, 1, figsize=(6, 6.5), sharex=True, gridspec_kw=dict(height_ratios=(2, 1)))
+        ax.loglog(pg["k"], pg["p"], "o", ms=3, label=f"a = {pg['a_end']:.3g}")
+        ax.loglog(pg["k"], pg["plin"], "-", label="linear x D(a)^2")
+        ax.loglog(pg["k"], pg["p_ic"], "s", ms=3, label=f"ICs, a = {pg['a_ic']:.3g}")
+        ax.loglog(pg["k"], pg["plin_ic"], "--", label="linear x D(a_ic)^2")
+        ax.set_ylabel("P(k) [(Mpc/h)^3]")
+        ax.legend(fontsize=8)
+        bx.semilogx(pg["k"], pg["r_end"], "o", ms=3, label="P / P_lin D^2 (end)")
+        bx.semilogx(pg["k"], pg["g"], "s", ms=3, label="G = R_end / R_ic")
+        bx.axhspan(0.95, 1.05, color="0.9")
+        bx.axhline(1.0, c="k", lw=0.5)
+        bx.set_ylim(0.5, 2.0)
+        bx.set_xlabel("k [h/Mpc]")
+        bx.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(args.plot_pk, dpi=110)
+    if args.plot_mf:
+        from gadgetpy.analysis import massfunction as mf
+
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        ok = mfr["counts"] > 0
+        vol_dlnm = mfr["volume"] * mfr["dlnm"]
+        ax.errorbar(mfr["centres"][ok], mfr["dn"][ok], yerr=(mfr["scatter"] / vol_dlnm)[ok], fmt="o", ms=4,
+                    label="FOF b = 0.2 (Poisson + sample scatter)")
+        grid = np.geomspace(mfr["edges"][0], mfr["edges"][-1], 50)
+        c = mfr["cosmo"]
+        for fit, label in (("sheth-tormen99", "Sheth & Tormen 1999"), ("jenkins01", "Jenkins et al. 2001")):
+            ax.loglog(grid, mf.dn_dlnm(mfr["power"], grid, c["omega0"], c["growth"], fit=fit), label=label)
+        ax.set_xlabel("M [Msun/h]")
+        ax.set_ylabel("dn/dlnM [(Mpc/h)^-3]")
+        ax.set_title(f"z = {abs(mfr['z']):.2f}")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(args.plot_mf, dpi=110)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
