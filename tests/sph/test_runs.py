@@ -8,8 +8,8 @@ import yaml
 
 from gadgetpy.simulation import Simulation
 
-# runs of tens of seconds to minutes on a loaded machine: GADGETPY_SLOW=1 to run
-slow = pytest.mark.skipif(not os.environ.get("GADGETPY_SLOW"), reason="slow physics run (set GADGETPY_SLOW=1)")
+# the two Sedov runs below take about a minute each on a quiet machine: they are must-show
+# results of issue 5 and run in the default suite (marked slow: -m "not slow" leaves them out)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -116,7 +116,6 @@ def test_noh_stays_positive_and_finite(tmp_path):
 
 
 @pytest.mark.slow
-@slow
 def test_sedov_shock_radius(tmp_path):
     """Sedov (E = 1 in the 32 particles nearest the centre, t = 0.1, gamma 5/3, lattice in the unit
     periodic box): R = 1.1517 (E t^2 / rho)^(1/5) = 0.4585 within 3% (issue 5), at 48^3.
@@ -150,7 +149,6 @@ def test_sedov_shock_radius(tmp_path):
 
 
 @pytest.mark.slow
-@slow
 def test_sedov_energy_contrast_1e10_needs_the_limiter(tmp_path):
     """Blast u / background u = 1e10 (24^3, E = 1 in 32 particles, u_bg = 4.32e-8). With the
     neighbour timestep limiter the run ends with u > 0 everywhere and energy within 2%; without
