@@ -42,16 +42,56 @@ def _leaf_boxes(leaf, pos, active, reach, nleaf):
     return box, cnt
 
 
+@njit(cache=True, inline="always")
+def _box_gap2(lo_a, hi_a, lo_b, hi_b, periodic, L):
+    """Squared distance between two axis-aligned boxes (nearest periodic image)."""
+    d2 = 0.0
+    for d in range(3):
+        ca = 0.5 * (lo_a[d] + hi_a[d])
+        cb = 0.5 * (lo_b[d] + hi_b[d])
+        x = ca - cb
+        if periodic:
+            x -= L[d] * np.floor(x / L[d] + 0.5)
+        g = abs(x) - 0.5 * (hi_a[d] - lo_a[d]) - 0.5 * (hi_b[d] - lo_b[d])
+        if g > 0.0:
+            d2 += g * g
+    return d2
+
+
 @njit(cache=True)
-def _select(pos, h, use_h, boxes, owners, periodic, L, nranks, me):
-    """mark[i, r]: gas particle i is needed by rank r."""
+def _select(pos, h, use_h, leaf, nleaf, boxes, owners, periodic, L, nranks, me):
+    """mark[i, r]: gas particle i is needed by rank r. First per own top leaf (the box of its
+    particles and their largest h): the other ranks' boxes it can reach at all; then particle
+    by particle against those only."""
     n = pos.shape[0]
     mark = np.zeros((n, nranks), dtype=np.bool_)
     nb = boxes.shape[0]
+    lo = np.full((nleaf, 3), np.inf)
+    hi = np.full((nleaf, 3), -np.inf)
+    hmax = np.zeros(nleaf)
     for i in range(n):
+        t = leaf[i]
+        for d in range(3):
+            lo[t, d] = min(lo[t, d], pos[i, d])
+            hi[t, d] = max(hi[t, d], pos[i, d])
+        if use_h:
+            hmax[t] = max(hmax[t], h[i])
+    near = np.zeros((nleaf, nb), dtype=np.bool_)
+    for t in range(nleaf):
+        if lo[t, 0] > hi[t, 0]:
+            continue
         for b in range(nb):
+            if owners[b] == me:
+                continue
+            reach = max(boxes[b, 6], hmax[t])
+            near[t, b] = _box_gap2(lo[t], hi[t], boxes[b, 0:3], boxes[b, 3:6], periodic, L) < reach * reach
+    for i in range(n):
+        t = leaf[i]
+        for b in range(nb):
+            if not near[t, b]:
+                continue
             r = owners[b]
-            if r == me or mark[i, r]:
+            if mark[i, r]:
                 continue
             reach = boxes[b, 6]
             if use_h:
@@ -81,6 +121,7 @@ class Ghosts:
         self.order = None
         self.counts = None
         self.boxes = None
+        self.my_leaf = None
 
     def leaf_of(self, pos):
         return self.domain.top_leaf_of(self.domain.keys(pos))
@@ -100,7 +141,8 @@ class Ghosts:
 
     def select(self, pos, h=None):
         """Decide the ghosts to send (particles within the reach of another rank's boxes; with h,
-        within max(reach, h_j), the symmetric criterion r < max(h_i, h_j))."""
+        within max(reach, h_j), the symmetric criterion r < max(h_i, h_j)); call it right after
+        ``describe`` on the same positions."""
         comm = self.comm
         periodic = self.box is not None
         L = self.box if periodic else np.ones(3)
@@ -108,7 +150,9 @@ class Ghosts:
             np.zeros((0, 7))
         owners = self.boxes[:, 8].astype(np.int64) if len(boxes) else np.zeros(0, dtype=np.int64)
         hh = np.zeros(len(pos)) if h is None else np.ascontiguousarray(h, dtype=np.float64)
-        mark = _select(np.ascontiguousarray(pos), hh, h is not None, boxes, owners, periodic, L, comm.size, comm.rank)
+        leaf = self.my_leaf  # select follows describe on the same positions
+        mark = _select(np.ascontiguousarray(pos), hh, h is not None, leaf, len(self.domain.top_key), boxes, owners,
+                       periodic, L, comm.size, comm.rank)
         dest_rows, dest_rank = np.nonzero(mark)  # row-major: particle by particle
         by_rank = np.argsort(dest_rank, kind="stable")
         self.order = dest_rows[by_rank]
