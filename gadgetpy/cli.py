@@ -273,6 +273,8 @@ def main(argv=None):
     warnings.showwarning = _warning_line
     if failure.multi_rank():  # any error, on any rank, stops every rank (parallel/failure.py)
         threads.one_thread_per_rank()  # unless NUMBA_NUM_THREADS says otherwise
+        if argv[:1] != ["run"]:  # ic, convert, info, fof, params, demo: one rank does the work
+            return failure.run_on_every_rank(lambda: _on_rank_zero(argv))
         return failure.run_on_every_rank(lambda: _command(argv))
     try:
         return _command(argv)
@@ -282,6 +284,16 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("gadgetpy: interrupted", file=sys.stderr)
         return 130
+
+
+def _on_rank_zero(argv):
+    """A command other than ``run`` under mpirun: rank 0 runs it (the others would write the same
+    files), the others wait and return its exit status."""
+    from gadgetpy.parallel.comm import world
+
+    comm = world()
+    status = _command(argv) if comm.is_root else 0
+    return comm.bcast(status)
 
 
 def _command(argv):

@@ -45,9 +45,12 @@ def main(argv):
 
         cli.cmd_info = broken
     mark()
+    # what cli.main does on a multi-rank job for a command every rank runs (run_on_every_rank);
+    # commands other than `run` go to rank 0 only (cli._on_rank_zero), so the command is called
+    # directly here to make rank 1 fail alone
     if mode == "bad-args":
-        return cli.main([path])
-    return cli.main(["info", path])
+        return failure.run_on_every_rank(lambda: cli._command([path]))
+    return failure.run_on_every_rank(lambda: cli._command(["info", path]))
 
 
 if __name__ == "__main__":

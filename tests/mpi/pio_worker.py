@@ -40,9 +40,10 @@ def main(argv):
     if mode == "ids":
         try:
             pio.check_unique_ids(comm, share, ic)
-            print(f"rank {comm.rank}: unique", flush=True)
+            line = f"rank {comm.rank}: unique"
         except Exception as err:
-            print(f"rank {comm.rank} raised {type(err).__name__}: {err}", flush=True)
+            line = f"rank {comm.rank} raised {type(err).__name__}: {err}"
+        report(comm, line)
         return 0
     base, nfiles, concurrent = argv[2], int(argv[3]), int(argv[4])
     if len(argv) > 5 and argv[5] == "mixed":
@@ -96,11 +97,21 @@ def write_failing_on_rank_1(comm, share, base, nfiles, concurrent):
             raise OSError(28, "No space left on device")
 
         gadget_hdf5._unit_attributes = disk_full
+    line = None
     try:
         pio.write_snapshot(comm, share, base, nfiles, max_concurrent=concurrent)
     except Exception as err:
-        print(f"rank {comm.rank} raised {type(err).__name__}: {err}", flush=True)
+        line = f"rank {comm.rank} raised {type(err).__name__}: {err}"
+    report(comm, line)
     return 0
+
+
+def report(comm, line):
+    """Every rank's line (None: nothing), printed by rank 0 in rank order: two ranks printing
+    at once can interleave their lines on the shared stdout."""
+    lines = comm.allgather(line)
+    if comm.is_root:
+        print("\n".join(x for x in lines if x is not None), flush=True)
 
 
 if __name__ == "__main__":

@@ -314,3 +314,12 @@ def test_treepm_box_on_two_ranks_equals_one_rank(tmp_path):
                   OUTPUT_IN_DOUBLEPRECISION=True)
     run_values_on_one_and_two(tmp_path, values)
     assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
+
+
+def test_commands_other_than_run_work_once_under_mpiexec(tmp_path):
+    # `mpiexec -n 2 gadgetpy ic ...` must not make the file twice (rank 0 does it, the other waits)
+    r = run_mpi(["-m", "gadgetpy", "ic", "lattice", "--n", "4", "-o", str(tmp_path / "l.hdf5")], timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("gadgetpy: wrote") == 1
+    r = run_mpi(["-m", "gadgetpy", "info", str(tmp_path / "l.hdf5")], timeout=120)
+    assert r.returncode == 0 and r.stdout.count("NumPart_Total") <= 1 and "64" in r.stdout, r.stdout
