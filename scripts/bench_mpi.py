@@ -22,7 +22,8 @@ particles per rank, for N from 1e4 to 1e6 (a fit of bytes ~ (N/P)^alpha).
 ``run``: whole runs of ``gadgetpy run`` (this script launches them: 1 rank with one thread, then
 ``mpiexec -n 2``, alternating, ``--repeats`` times) of a gravity-only Plummer sphere of
 ``--n`` particles or of a 64^3 Sedov lattice (``--scene sedov``), ``--steps`` steps each with all
-particles active; prints the wall time per step (median, compile and start-up excluded: the
+particles active (MaxSizeTimestep below every particle's own criterion: 1e-4 for the Plummer
+sphere, 1e-5 for Sedov, whose 32 hot particles take ~6e-5); prints the wall time per step (median, compile and start-up excluded: the
 run's own cpu.txt total), the speedup, the time in MPI calls and the imbalance from cpu.txt.
 
     python scripts/bench_mpi.py run --scene plummer --n 1000000 --steps 3
@@ -152,7 +153,7 @@ OutputDir: {out}
 TimeBegin: 0.0
 TimeMax: 0.1
 TimeBetSnapshot: 0.0
-MaxSizeTimestep: 0.0001
+MaxSizeTimestep: 0.00001
 BoxSize: 1.0
 PERIODIC: true
 GAMMA: 1.6666666666666667

@@ -246,21 +246,25 @@ class Domain:
         return self.exchange(particles, self.owner[self.top_leaf_of(keys)])
 
     # ------------------------------------------------------------------------- exchange
-    def exchange(self, particles, dest, extra=None):
-        """Send every particle to rank dest[i]; the result is stored type by type, within a type
-        in the order (source rank, source position): the same input gives the same order."""
+    def exchange(self, particles, dest):
+        """Send every particle to rank dest[i]. Only the particles that change rank travel; the
+        result is stored type by type, within a type the particles that stayed (in their order)
+        first, then the arrivals by source rank (each source's in its order): the same input
+        gives the same order."""
         comm = self.comm
         self.last_moved = None
         if comm.size == 1:
             return particles
         dest = np.asarray(dest, dtype=np.int64)
-        moving = int(comm.sum(int(np.count_nonzero(dest != comm.rank))))
+        stay = dest == comm.rank
+        moving = int(comm.sum(int(np.count_nonzero(~stay))))
         if moving == 0:
             return particles
         self.exchanged += moving
-        order = np.argsort(dest, kind="stable")
-        counts = np.bincount(dest, minlength=comm.size)
-        ptype = comm.alltoallv(particles.ptype[order], counts)
+        leave = np.flatnonzero(~stay)
+        order = leave[np.argsort(dest[leave], kind="stable")]
+        counts = np.bincount(dest[leave], minlength=comm.size)
+        ptype = np.concatenate((particles.ptype[stay], comm.alltoallv(particles.ptype[order], counts)))
         new_order = np.argsort(ptype, kind="stable")
         npart = np.bincount(ptype, minlength=6).astype(np.int64)
         out = Particles(npart)
@@ -268,37 +272,39 @@ class Domain:
 
         table = fieldtable.table()
         gas = particles.slice(0)
-        gdest = dest[gas]
-        gorder = np.argsort(gdest, kind="stable")
-        gcounts = np.bincount(gdest, minlength=comm.size)
-        recv_gas_order = None
+        gstay = stay[gas]
+        gleave = np.flatnonzero(~gstay)
+        gorder = gleave[np.argsort(dest[gas][gleave], kind="stable")]
+        gcounts = np.bincount(dest[gas][gleave], minlength=comm.size)
+        self.last_moved = (stay, order, counts, new_order, gstay, gorder, gcounts)
         for name in particles.field_names():
             array = getattr(particles, name)
             if table[name].per_type():
                 if table[name].types != (0,):
                     raise NotImplementedError(f"exchange of per-type field {name} of type {table[name].types}")
-                got = comm.alltoallv(array[gorder], gcounts)
-                if recv_gas_order is None:
-                    recv_gas_order = np.arange(len(got))
-                setattr(out, name, got[recv_gas_order])
+                setattr(out, name, self._moved_gas(array))
             else:
-                got = comm.alltoallv(array[order], counts)
-                setattr(out, name, got[new_order])
+                setattr(out, name, self._moved_all(array))
             if name not in out._fields:
                 out._fields.append(name)
-        self.last_moved = (order, counts, new_order, gorder, gcounts)
         return out
+
+    def _moved_all(self, array):
+        stay, order, counts, new_order = self.last_moved[:4]
+        array = np.asarray(array)
+        return np.concatenate((array[stay], self.comm.alltoallv(array[order], counts)))[new_order]
+
+    def _moved_gas(self, array):
+        gstay, gorder, gcounts = self.last_moved[4:]
+        array = np.asarray(array)
+        return np.concatenate((array[gstay], self.comm.alltoallv(array[gorder], gcounts)))
 
     def move_arrays(self, arrays_all=(), arrays_gas=()):
         """Send arrays aligned with the particles (or with the gas) along with the last exchange
         (module state that is not a particle field). Returns the moved arrays."""
         if self.last_moved is None:
             return list(arrays_all), list(arrays_gas)
-        order, counts, new_order, gorder, gcounts = self.last_moved
-        comm = self.comm
-        moved_all = [comm.alltoallv(np.asarray(a)[order], counts)[new_order] for a in arrays_all]
-        moved_gas = [comm.alltoallv(np.asarray(a)[gorder], gcounts) for a in arrays_gas]
-        return moved_all, moved_gas
+        return [self._moved_all(a) for a in arrays_all], [self._moved_gas(a) for a in arrays_gas]
 
     # ------------------------------------------------------------------------- restart
     def state(self):
