@@ -155,6 +155,16 @@ def _export_list(nxt, opened, roots):
     return idx[:k].copy(), status[:k].copy()
 
 
+def _ranges(starts, lengths):
+    """The concatenation of the index ranges [starts[k], starts[k] + lengths[k])."""
+    lengths = np.asarray(lengths, dtype=np.int64)
+    total = int(lengths.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.cumsum(lengths) - lengths
+    return np.repeat(np.asarray(starts, dtype=np.int64) - offsets, lengths) + np.arange(total)
+
+
 def distributed_tree_forces(comm, domain, pos, mass, hsoft, ids, G, mode, theta, alpha, thetamax, aold, boxsize,
                             active, rsplit=0.0, rcut=0.0, leafsize=8, groupsize=128):
     """Accelerations, potentials and interaction counts of the local particles (input order),
@@ -250,10 +260,7 @@ def distributed_tree_forces(comm, domain, pos, mass, hsoft, ids, G, mode, theta,
                                          forest.count[idx])))
         node_flt.append(np.column_stack((forest.mtot[idx], forest.com[idx], forest.quad[idx], forest.hmax[idx])))
         leaves = idx[status == STATUS_LEAF]
-        if len(leaves):
-            sel = np.concatenate([np.arange(forest.start[i], forest.start[i] + forest.count[i]) for i in leaves])
-        else:
-            sel = np.zeros(0, dtype=np.int64)
+        sel = _ranges(forest.start[leaves], forest.count[leaves])
         counts_parts[s] = len(sel)
         part_rows.append(np.column_stack((forest.pos[sel], forest.mass[sel], forest.hsoft[sel])))
     cat = (lambda blocks, width, dtype: np.concatenate(blocks) if blocks else np.zeros((0, width), dtype=dtype))
@@ -296,35 +303,27 @@ def distributed_tree_forces(comm, domain, pos, mass, hsoft, ids, G, mode, theta,
             pieces.append((2,) + by_leaf[t])
         else:
             pieces.append((3, i, i + 1))
-    level_parts, key_parts, mom_parts, start_parts, count_parts, own_parts = [], [], [], [], [], []
-    for src, a, b in pieces:
-        if src in (0, 3):
-            level_parts.append(tlevel[a:b])
-            key_parts.append(tkey[a:b])
-            mom_parts.append(np.column_stack((tmass[a:b], tcom[a:b], tquad[a:b], thmax[a:b])))
-            start_parts.append(np.zeros(b - a, dtype=np.int64))
-            count_parts.append(tcount[a:b] if src == 0 else np.full(b - a, -1, dtype=np.int64))
-            own_parts.append(np.zeros(b - a, dtype=np.bool_))
-        elif src == 1:
-            level_parts.append(forest.level[a:b])
-            key_parts.append(forest.kbase[a:b])
-            mom_parts.append(np.column_stack((forest.mtot[a:b], forest.com[a:b], forest.quad[a:b], forest.hmax[a:b])))
-            start_parts.append(forest.start[a:b])
-            count_parts.append(forest.count[a:b])
-            own_parts.append(np.ones(b - a, dtype=np.bool_))
-        else:
-            level_parts.append(imp_int[a:b, 1])
-            key_parts.append(imp_int[a:b, 2].view(np.uint64))
-            mom_parts.append(imp_flt[a:b])
-            start_parts.append(imp_start[a:b])
-            count_parts.append(imp_count[a:b])
-            own_parts.append(np.zeros(b - a, dtype=np.bool_))
-    clevel = np.ascontiguousarray(np.concatenate(level_parts))
-    ckey = np.ascontiguousarray(np.concatenate(key_parts))
-    cmom = np.concatenate(mom_parts)
-    cstart = np.ascontiguousarray(np.concatenate(start_parts))
-    ccount = np.ascontiguousarray(np.concatenate(count_parts))
-    cown = np.concatenate(own_parts)
+    # one table of every candidate row: top nodes, the same as pruned top leaves, forest nodes,
+    # imported nodes; the combined tree is a gather of the pieces' row ranges from it
+    nf, ni = forest.nnodes, len(imp_int)
+    base = np.array([0, nt, 2 * nt, 2 * nt + nf], dtype=np.int64)
+    t_level = np.concatenate((tlevel, tlevel, forest.level, imp_int[:, 1]))
+    t_key = np.concatenate((tkey, tkey, forest.kbase, imp_int[:, 2].view(np.uint64)))
+    t_mom = np.vstack((np.column_stack((tmass, tcom, tquad, thmax)),) * 2
+                      + (np.column_stack((forest.mtot, forest.com, forest.quad, forest.hmax)), imp_flt.reshape(ni, NODE_FLOATS)))
+    t_start = np.concatenate((np.zeros(2 * nt, dtype=np.int64), forest.start, imp_start))
+    t_count = np.concatenate((tcount, np.full(nt, -1, dtype=np.int64), forest.count, imp_count))
+    t_own = np.concatenate((np.zeros(2 * nt, dtype=np.bool_), np.ones(nf, dtype=np.bool_), np.zeros(ni, dtype=np.bool_)))
+    src_of = {0: 0, 3: 1, 1: 2, 2: 3}
+    starts = np.array([base[src_of[src]] + a for src, a, b in pieces], dtype=np.int64)
+    lengths = np.array([b - a for src, a, b in pieces], dtype=np.int64)
+    rows = _ranges(starts, lengths)
+    clevel = np.ascontiguousarray(t_level[rows])
+    ckey = np.ascontiguousarray(t_key[rows])
+    cmom = t_mom[rows]
+    cstart = np.ascontiguousarray(t_start[rows])
+    ccount = np.ascontiguousarray(t_count[rows])
+    cown = t_own[rows]
     cnext = _next_pointers(_parents_from_levels(clevel))
     ccenter, clength = _centres(clevel, ckey, origin, side)
     nodes = np.ascontiguousarray(np.column_stack((ccenter, clength, cmom[:, 1:4], cmom[:, 0], cmom[:, 10],
