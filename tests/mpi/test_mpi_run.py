@@ -260,6 +260,14 @@ def test_a_particle_without_neighbours_stops_both_ranks_with_its_id(tmp_path):
     assert not list((tmp_path / "o").glob("snap*"))
 
 
+# what the two LCDM box runs below share (50 Mpc/h, kpc/h - 1e10 Msun/h - km/s units, from z = 49)
+LCDM_RUN = dict(SnapshotFileBase="snap", ComovingIntegrationOn=1, TimeBegin=0.02, TimeOfFirstSnapshot=0.02,
+                Omega0=0.3, OmegaLambda=0.7, HubbleParam=0.7, BoxSize=50000.0, PERIODIC=True, SELFGRAVITY=True,
+                UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5,
+                TypeOfOpeningCriterion=1, ErrTolForceAcc=0.005, SofteningClassOfPartType1=1,
+                OUTPUT_IN_DOUBLEPRECISION=True)
+
+
 def run_values_on_one_and_two(tmp_path, values):
     """The run of the parameters ``values`` on 1 rank (OutputDir one/) and on 2 (two/, 2 files)."""
     from testutils import write_params
@@ -287,15 +295,10 @@ def test_comoving_gas_and_dark_matter_box_on_two_ranks_equals_one_rank(tmp_path)
     # with Ewald, comoving SPH with the limiter: the module state that travels with the particles
     # (the comoving hydro kick's h, s and ticks) and two particle types through the exchange
     ics = cosmo_box_ics(tmp_path / "box.hdf5", 8, "--omega-baryon", "0.045", "--temperature", "0")
-    values = dict(InitCondFile=str(ics), SnapshotFileBase="snap", ComovingIntegrationOn=1, TimeBegin=0.02,
-                  TimeMax=0.08, TimeOfFirstSnapshot=0.02, TimeBetSnapshot=2.0, MaxSizeTimestep=0.025, Omega0=0.3,
-                  OmegaLambda=0.7, OmegaBaryon=0.045, HubbleParam=0.7, BoxSize=50000.0, PERIODIC=True,
-                  SELFGRAVITY=True, UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43,
-                  UnitVelocity_in_cm_per_s=1e5, InitGasTemp=45.0, DesNumNgb=64, MaxNumNgbDeviation=2,
-                  TypeOfOpeningCriterion=1, ErrTolForceAcc=0.005, SofteningClassOfPartType0=0,
-                  SofteningClassOfPartType1=1, SofteningComovingClass0=40.0, SofteningMaxPhysClass0=20.0,
-                  SofteningComovingClass1=40.0, SofteningMaxPhysClass1=20.0, TimestepLimiter=1,
-                  OUTPUT_IN_DOUBLEPRECISION=True)
+    values = dict(LCDM_RUN, InitCondFile=str(ics), TimeMax=0.08, TimeBetSnapshot=2.0, MaxSizeTimestep=0.025,
+                  OmegaBaryon=0.045, InitGasTemp=45.0, DesNumNgb=64, MaxNumNgbDeviation=2,
+                  SofteningClassOfPartType0=0, SofteningComovingClass0=40.0, SofteningMaxPhysClass0=20.0,
+                  SofteningComovingClass1=40.0, SofteningMaxPhysClass1=20.0, TimestepLimiter=1)
     run_values_on_one_and_two(tmp_path, values)
     assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
 
@@ -305,13 +308,8 @@ def test_treepm_box_on_two_ranks_equals_one_rank(tmp_path):
     # mesh (integer assignment, slab transposes, the same 1D transforms on one rank) and the
     # distributed short-range tree give the 1-rank snapshots bit for bit
     ics = cosmo_box_ics(tmp_path / "box.hdf5", 16)
-    values = dict(InitCondFile=str(ics), SnapshotFileBase="snap", ComovingIntegrationOn=1, TimeBegin=0.02,
-                  TimeMax=0.05, TimeOfFirstSnapshot=0.02, TimeBetSnapshot=1.5811388300841898, MaxSizeTimestep=0.01,
-                  Omega0=0.3, OmegaLambda=0.7, HubbleParam=0.7, BoxSize=50000.0, PERIODIC=True, SELFGRAVITY=True,
-                  UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5,
-                  TypeOfOpeningCriterion=1, ErrTolForceAcc=0.005, SofteningClassOfPartType1=1,
-                  SofteningComovingClass1=80.0, SofteningMaxPhysClass1=40.0, PMGRID=16,
-                  OUTPUT_IN_DOUBLEPRECISION=True)
+    values = dict(LCDM_RUN, InitCondFile=str(ics), TimeMax=0.05, TimeBetSnapshot=1.5811388300841898,
+                  MaxSizeTimestep=0.01, SofteningComovingClass1=80.0, SofteningMaxPhysClass1=40.0, PMGRID=16)
     run_values_on_one_and_two(tmp_path, values)
     assert_same_snapshots(tmp_path / "one", tmp_path / "two", [0, 1, 2])
 
