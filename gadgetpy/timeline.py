@@ -56,7 +56,7 @@ class Timeline:
 
 def output_ticks(timeline, params, source):
     """Sorted integer times of the snapshots, from TimeOfFirstSnapshot/TimeBetSnapshot or from
-    OutputListFilename, restricted to [TimeBegin, TimeMax]."""
+    OutputListFilename, restricted to [TimeBegin, TimeMax], and always one at TimeMax."""
     begin, end = timeline.time_begin, timeline.time_max
 
     def inside(t):  # [begin, end] up to round-off of the output times
@@ -94,4 +94,6 @@ def output_ticks(timeline, params, source):
             else:
                 raise ParameterError(f"{source}: TimeBetSnapshot = {between} asks for more than a million snapshots")
     ticks = {min(max(timeline.ti_of(t), 0), TIMEBASE) for t in times if inside(t)}
+    # a snapshot at TimeMax when none falls there (GADGET-2 and GADGET-4 write one at the end)
+    ticks.add(TIMEBASE)
     return np.array(sorted(ticks), dtype=np.int64)

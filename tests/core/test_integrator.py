@@ -97,11 +97,15 @@ def test_outputs_are_synchronisation_points(tmp_path, with_test_module, between)
     """Outputs every 1/8 (or at 0.3, 0.6, 0.9, off the power-of-two grid) cut the long steps so
     that every particle ends a step there: the snapshots hold the exact uniformly accelerated
     motion (the leapfrog of a constant force is exact; dyadic values leave no round-off; 0.3 is
-    rounded to the 2^-29 timeline, where products need up to ~60 bits: a few ulps remain)."""
+    rounded to the 2^-29 timeline, where products need up to ~60 bits: a few ulps remain).
+    With outputs at 0.3, 0.6, 0.9 a fifth snapshot is written at TimeMax = 1, as GADGET does."""
     params, pos, vel, ids, ptype = make_run(tmp_path, TimeBetSnapshot=between)
     sim = simulation.Simulation.from_file(params, progress=False)
     sim.run()
-    check_exact(tmp_path, pos, vel, ids, ptype, 9 if between == 0.125 else 4, 0 if between == 0.125 else 8)
+    check_exact(tmp_path, pos, vel, ids, ptype, 9 if between == 0.125 else 5, 0 if between == 0.125 else 8)
+    last = sorted(glob.glob(str(tmp_path / "out" / "snapshot_*.hdf5")))[-1]
+    with h5py.File(last, "r") as f:
+        assert f["Header"].attrs["Time"] == 1.0
     log = sim.modules[0].active_log
     for t_out in np.arange(0, 1.0001, between):
         t_tick = sim.timeline.time(sim.timeline.ti_of(t_out))

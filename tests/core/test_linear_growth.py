@@ -54,7 +54,7 @@ def test_plane_wave_grows_as_linear_theory(tmp_path, omega0, omega_lambda):
                           UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5)
     Simulation.from_file(params, progress=False).run()
     snaps = sorted(glob.glob(str(tmp_path / "out" / "snapshot_*.hdf5")))
-    assert len(snaps) == 5  # a = 0.05, 0.1, 0.2, 0.4, 0.8
+    assert len(snaps) == 6  # a = 0.05, 0.1, 0.2, 0.4, 0.8 and TimeMax = 1
     errors = []
     for snap in snaps:
         with h5py.File(snap, "r") as f:

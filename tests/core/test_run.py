@@ -60,10 +60,10 @@ def test_ballistic_outputs_between_steps_and_float_values(ballistic_setup):
                           OUTPUT_IN_DOUBLEPRECISION=True, **BASE)
     Simulation.from_file(params, progress=False).run()
     snaps = sorted(glob.glob(str(tmp / "out" / "snap_*.hdf5")))
-    assert len(snaps) == 4  # 0, 0.3, 0.6, 0.9
-    for k, snap in enumerate(snaps):
+    assert len(snaps) == 5  # 0, 0.3, 0.6, 0.9 and TimeMax = 1
+    for t_out, snap in zip([0, 0.3, 0.6, 0.9, 1.0], snaps):
         t, sid, spos, svel = read_snapshot(snap)
-        assert abs(t - 0.3 * k) < 1e-8  # output times sit on the integer timeline (2^-29 resolution)
+        assert abs(t - t_out) < 1e-8  # output times sit on the integer timeline (2^-29 resolution)
         expected = np.mod(pos + vel * t, 1.0)
         diff = np.abs(spos - expected)
         diff = np.minimum(diff, 1.0 - diff)  # across the periodic boundary

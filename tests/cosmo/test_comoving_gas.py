@@ -63,7 +63,7 @@ def test_uniform_box_expands_adiabatically(tmp_path, universe):
         OUTPUT_IN_DOUBLEPRECISION=True, **UNITS, **extra)
     sim = Simulation.from_file(params, progress=False)
     sim.run()
-    assert sim.snapshot_number == 4  # a = 0.02, 0.04, 0.08, 0.16
+    assert sim.snapshot_number == 5  # a = 0.02, 0.04, 0.08, 0.16 and TimeMax = 0.2
     with h5py.File(tmp_path / "out" / "snapshot_000.hdf5", "r") as f:
         rho0 = f["PartType0/Density"][...]
     for k in range(sim.snapshot_number):
