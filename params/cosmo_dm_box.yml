@@ -1,14 +1,16 @@
-# Cost (docs/cosmology.md): ~2.4 CPU-s per step of all 262144 particles at z = 49-20 (2 threads); the
-# run to z = 0 did not finish in a session on the shared 2-core machine (it got 0.3 cores); the same
-# box at 32^3 (params as below with --n 32, PMGRID 64, softening 40 / 20 kpc/h) is the stand-in.
 # Dark-matter-only LambdaCDM box: 64^3 particles, 50 Mpc/h, 2LPT ICs at z = 49 (Eisenstein &
-# Hu 1998 P(k) with baryon wiggles, sigma8 0.8, ns 0.96), run to z = 0.
+# Hu 1998 P(k) with baryon wiggles, sigma8 0.8, ns 0.96), run to z = 0. The field is "fixed"
+# (|delta_k|^2 = P(k)/V, random phases; Angulo & Pontzen 2016): its partner with inverted phases
+# is params/cosmo_dm_box_inverted.yml, and the mean P(k) of the pair follows linear theory at
+# the fundamental modes without the realisation's mode coupling (docs/cosmology.md).
+# Cost: docs/cosmology.md (one rank, one numba thread, 2-core machine).
 # Checks: python scripts/power_spectrum.py output_cosmo_dm/snapshot_000.hdf5 --compare --no-shot-noise
-#         python scripts/mass_function.py output_cosmo_dm/snapshot_NNN.hdf5   (FOF b = 0.2, Jenkins 2001)
+#         python scripts/mass_function.py output_cosmo_dm/snapshot_018.hdf5   (FOF b = 0.2, Jenkins 2001)
 #         python scripts/cosmo_box_check.py output_cosmo_dm/snapshot_000.hdf5 output_cosmo_dm/snapshot_018.hdf5 \
-#                --transfer-omega-baryon 0.045     (growth of the large-scale modes, FOF mass function)
+#                --pair output_cosmo_dm_inverted/snapshot_000.hdf5 output_cosmo_dm_inverted/snapshot_018.hdf5 \
+#                --transfer-omega-baryon 0.045 --bins 2    (large-scale P(k) of the pair, FOF mass function)
 InitCondFile: cosmo_dm_ics.hdf5
-InitCondGenerator: "cosmo-box --n 64 --box 50000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2"
+InitCondGenerator: "cosmo-box --n 64 --box 50000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2 --fixed-amplitude"
 OutputDir: output_cosmo_dm
 SnapshotFileBase: snapshot
 ICFormat: 3

@@ -39,7 +39,7 @@ def _particles(path):
 def power_growth(ic_path, end_path, omega_b=None, sigma8=0.8, ns=0.96):
     """Per shell: k [h/Mpc], nmodes, P_end, P_lin D_end^2, R_end, R_ic, G (see the docstring)."""
     from gadgetpy.analysis.linear import LinearPower, snapshot_cosmology
-    from gadgetpy.analysis.power import measure_power
+    from gadgetpy.analysis.power import bin_modes, measure_power, mesh_k
 
     out = {}
     for label, path, shot in (("ic", ic_path, False), ("end", end_path, False)):
@@ -51,7 +51,13 @@ def power_growth(ic_path, end_path, omega_b=None, sigma8=0.8, ns=0.96):
         s = cosmo["mpch_per_length"]
         ob = cosmo["omega_b"] if omega_b is None else omega_b
         lin = LinearPower(cosmo["omega0"], ob, cosmo["h"], sigma8=sigma8, ns=ns)
-        out[label] = dict(k=k / s, p=pk * s**3, n=nmodes, plin=lin(k / s) * cosmo["growth"] ** 2, a=cosmo["a"],
+        # P_lin averaged over the shell's own modes (not at the shell's mean k: in the first
+        # shell, |k| = k_f and sqrt(2) k_f, the two differ by ~9%)
+        kx, ky, kz = mesh_k(ngrid, box * s)
+        kgrid = np.sqrt(kx * kx + ky * ky + kz * kz)
+        _, plin_shells, n_theory = bin_modes(lin(np.where(kgrid > 0, kgrid, 1.0)), box, ngrid)
+        assert np.array_equal(n_theory, nmodes)
+        out[label] = dict(k=k / s, p=pk * s**3, n=nmodes, plin=plin_shells * cosmo["growth"] ** 2, a=cosmo["a"],
                           npart=len(pos), box=box * s)
     e, i = out["end"], out["ic"]
     m = min(len(e["k"]), len(i["k"]))
@@ -60,6 +66,15 @@ def power_growth(ic_path, end_path, omega_b=None, sigma8=0.8, ns=0.96):
     return dict(k=e["k"][:m], n=e["n"][:m], p=e["p"][:m], plin=e["plin"][:m], r_end=r_end, r_ic=r_ic,
                 g=r_end / r_ic, a_end=e["a"], a_ic=i["a"], npart=e["npart"], box=e["box"], p_ic=i["p"][:m],
                 plin_ic=i["plin"][:m])
+
+
+def paired_mean(pa, pb):
+    """Shell by shell, the mean power of two runs of a paired set against linear theory."""
+    m = min(len(pa["k"]), len(pb["k"]))
+    p_end = 0.5 * (pa["p"][:m] + pb["p"][:m])
+    p_ic = 0.5 * (pa["p_ic"][:m] + pb["p_ic"][:m])
+    r_end, r_ic = p_end / pa["plin"][:m], p_ic / pa["plin_ic"][:m]
+    return dict(k=pa["k"][:m], n=pa["n"][:m], p=p_end, r_end=r_end, r_ic=r_ic, g=r_end / r_ic)
 
 
 def mass_function(end_path, omega_b=None, sigma8=0.8, ns=0.96, b=0.2, min_len=20, per_decade=4):
@@ -117,6 +132,9 @@ def main(argv=None):
                     help="Omega_b of the ICs' transfer function (default: the snapshot's OmegaBaryon)")
     ap.add_argument("--sigma8", type=float, default=0.8)
     ap.add_argument("--ns", type=float, default=0.96)
+    ap.add_argument("--pair", nargs=2, metavar=("IC_B", "END_B"), default=None,
+                    help="the partner run of a paired-and-fixed set (cosmo-box --fixed-amplitude, the same seed "
+                         "with --invert-phases): the check is then on the pair's mean power")
     ap.add_argument("--bins", type=int, default=4, help="shells checked for |G - 1| < 5%%")
     ap.add_argument("--min-len", type=int, default=20)
     ap.add_argument("--plot-pk", default=None)
@@ -132,6 +150,19 @@ def main(argv=None):
               f"{pg['r_end'][j]:7.3f} {math.sqrt(2.0 / pg['n'][j]):9.3f} {pg['r_ic'][j]:7.3f} {pg['g'][j]:12.4f}")
     worst = np.abs(pg["g"][: args.bins] - 1.0).max()
     print(f"# first {args.bins} shells: max |G - 1| = {worst:.4f} ({'within' if worst < 0.05 else 'NOT within'} 5%)")
+    if args.pair:
+        pb = power_growth(args.pair[0], args.pair[1], args.transfer_omega_baryon, args.sigma8, args.ns)
+        pair = paired_mean(pg, pb)
+        print(f"# paired mean (this run and {args.pair[1]}): R = mean P / (P_lin D^2), G = mean P_end / mean P_ic "
+              f"/ (D_end / D_ic)^2")
+        print(f"# {'k[h/Mpc]':>9} {'R_end A':>8} {'R_end B':>8} {'R_end pair':>10} {'R_ic pair':>9} {'G pair':>8}")
+        for j in range(len(pair["k"])):
+            mark = "<" if j < args.bins else " "
+            print(f"{mark} {pair['k'][j]:9.4f} {pg['r_end'][j]:8.4f} {pb['r_end'][j]:8.4f} {pair['r_end'][j]:10.4f} "
+                  f"{pair['r_ic'][j]:9.4f} {pair['g'][j]:8.4f}")
+        worst = np.abs(pair["r_end"][: args.bins] - 1.0).max()
+        print(f"# paired: first {args.bins} shells max |R_end - 1| = {worst:.4f} "
+              f"({'within' if worst < 0.05 else 'NOT within'} 5%)")
     mfr = mass_function(args.end, args.transfer_omega_baryon, args.sigma8, args.ns, min_len=args.min_len)
     print(f"# FOF b = 0.2, >= {args.min_len} particles (particle mass {mfr['mp']:.3e} Msun/h): {mfr['ngroups']} "
           f"groups at z = {mfr['z']:.3g}; sigma_box {mfr['sigma_box']:.3f}")

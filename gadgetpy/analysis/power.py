@@ -84,7 +84,7 @@ def assign(pos, box, ngrid, weights=None, scheme="cic", shift=0.0):
     return grid
 
 
-def _mesh_k(ngrid, box):
+def mesh_k(ngrid, box):
     kf = 2.0 * math.pi / box
     full = np.fft.fftfreq(ngrid, d=1.0 / ngrid) * kf
     half = np.fft.rfftfreq(ngrid, d=1.0 / ngrid) * kf
@@ -95,7 +95,7 @@ def density_modes(pos, box, ngrid, mass=None, scheme="cic", interlace=True):
     """delta_k (rfftn layout, Fourier-series coefficients: delta(x) = sum_k delta_k e^{ikx}) of the
     mass distribution, window-deconvolved and, with interlace, alias-reduced."""
     p = SCHEMES[scheme]
-    kx, ky, kz = _mesh_k(ngrid, box)
+    kx, ky, kz = mesh_k(ngrid, box)
     total = len(pos) if mass is None else float(np.sum(mass))
 
     def modes(shift):
@@ -126,7 +126,7 @@ def bin_modes(values, box, ngrid, kmax=None):
     """Average an rfftn-layout array over spherical shells of width 2 pi / box centred on integer
     multiples of it. Returns (k_mean, value_mean, nmodes) for the non-empty shells below kmax
     (default: the mesh Nyquist frequency)."""
-    kx, ky, kz = _mesh_k(ngrid, box)
+    kx, ky, kz = mesh_k(ngrid, box)
     kmag = np.sqrt(kx * kx + ky * ky + kz * kz)
     kf = 2.0 * math.pi / box
     kmax = math.pi * ngrid / box if kmax is None else kmax

@@ -7,6 +7,9 @@ The field: real-space white noise from the seed (numpy's PCG64, so the field dep
 and n only), Fourier transformed with rfftn (Hermitian symmetry then holds exactly), scaled to
 delta_k = W_k sqrt(P(k) / V) with P the z = 0 linear spectrum (Eisenstein & Hu 1998, or a table)
 times D(a_start)^2. The k = 0 mode and the Nyquist planes (|k_i| = n/2 on any axis) are zero.
+--fixed-amplitude sets |delta_k| to its rms and --invert-phases flips the sign of the field: a
+"paired and fixed" pair of runs (Angulo & Pontzen 2016) has the ensemble-mean P(k) of a box with
+the variance of neither the amplitudes nor the leading mode coupling.
 
 Displacements (comoving), with phi1 from laplacian(phi1) = delta(q, a_start):
     first order   psi1 = -grad phi1,            psi1_k = i k delta_k / k^2
@@ -61,6 +64,12 @@ def add_arguments(parser):
     parser.add_argument("--power-spectrum", default=None, metavar="FILE",
                         help="tabulated z=0 linear P(k): two columns k [h/Mpc], P [(Mpc/h)^3]; used instead "
                              "of the fit, renormalised to --sigma8")
+    parser.add_argument("--fixed-amplitude", action="store_true",
+                        help="|delta_k|^2 = P(k)/V exactly, random phases (Angulo & Pontzen 2016): no cosmic "
+                             "variance in the mode amplitudes")
+    parser.add_argument("--invert-phases", action="store_true",
+                        help="delta_k -> -delta_k: the partner of the same seed in a paired set (Pontzen et al. "
+                             "2016); the mean of the pair cancels the leading mode coupling")
     parser.add_argument("--lpt", type=int, choices=(1, 2), default=2, help="1: Zel'dovich, 2: 2LPT (default 2)")
     parser.add_argument("--temperature", type=float, default=None,
                         help="initial gas temperature in K (default: T_CMB (1+z), adiabatic below z=150); 0 writes "
@@ -106,12 +115,23 @@ def nyquist_mask(n):
     return mask
 
 
-def gaussian_field(n, box_mpch, power, seed):
+def gaussian_field(n, box_mpch, power, seed, fixed_amplitude=False, invert_phases=False):
     """delta_k on the rfftn grid for a box of side box_mpch [Mpc/h], with <|delta_k|^2> = P(k) / V
-    (P(k) a callable of k in h/Mpc, in (Mpc/h)^3). delta(x) = irfftn(delta_k) * n^3."""
+    (P(k) a callable of k in h/Mpc, in (Mpc/h)^3). delta(x) = irfftn(delta_k) * n^3.
+
+    fixed_amplitude: |delta_k|^2 = P(k) / V exactly, the phases still random (a "fixed" field,
+    Angulo & Pontzen 2016, MNRAS 462, L1): no cosmic variance in the amplitudes.
+    invert_phases: delta_k -> -delta_k, every phase shifted by pi (the second of a "paired" set):
+    in the mean of the pair the terms of odd order in delta cancel, among them the leading mode
+    coupling 2 Re(delta_1* delta_2) of the power spectrum (Pontzen et al. 2016, PRD 93, 103519)."""
     rng = np.random.default_rng(seed)
     white = rng.standard_normal((n, n, n))
     w_k = np.fft.rfftn(white)  # <|w_k|^2> = n^3
+    if fixed_amplitude:  # |w_k| is Hermitian-symmetric, so the field stays real
+        modulus = np.abs(w_k)
+        w_k = np.where(modulus > 0, w_k / np.where(modulus > 0, modulus, 1.0), 0.0) * math.sqrt(n**3)
+    if invert_phases:
+        w_k = -w_k
     kx, ky, kz = wavenumbers(n, box_mpch)
     k = np.sqrt(kx * kx + ky * ky + kz * kz)
     amplitude = np.sqrt(power(np.where(k > 0, k, 1.0)) / box_mpch**3 / n**3)
@@ -216,7 +236,8 @@ def make(args):
     omega_a = args.omega0 / (a**3 * float(cosmo.E(a)) ** 2)
     power = linear_power(args)
 
-    delta_k = gaussian_field(n, box * mpch_per_length, lambda k: power(k) * growth**2, args.seed)
+    delta_k = gaussian_field(n, box * mpch_per_length, lambda k: power(k) * growth**2, args.seed,
+                             fixed_amplitude=args.fixed_amplitude, invert_phases=args.invert_phases)
     psi1_k = zeldovich_displacement_k(delta_k, box)
     psi2_k = second_order_displacement_k(delta_k, box, omega_a) if args.lpt == 2 else None
     f1 = cosmo.growth_rate(a)

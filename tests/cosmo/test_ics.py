@@ -262,3 +262,36 @@ def test_tabulated_power_spectrum(tmp_path):
         cosmo_box.linear_power(ic_args("--power-spectrum", str(bad)))
     with pytest.raises(UserError):
         cosmo_box.make(ic_args("--n", "15"))
+
+
+def test_fixed_amplitude_and_inverted_phases():
+    """--fixed-amplitude: every kept mode has |delta_k|^2 = P(k)/V (to round-off) and the phases of
+    the unfixed field of the same seed; --invert-phases: delta_k -> -delta_k, so the Zel'dovich
+    displacements of a pair are exact negatives and the 2LPT term (even in delta) is shared."""
+    n, box_mpch, seed = 16, 50.0, 3
+    power = linear.LinearPower(0.3, 0.0, 0.7, sigma8=0.8, ns=0.96)
+    plain = cosmo_box.gaussian_field(n, box_mpch, power, seed)
+    fixed = cosmo_box.gaussian_field(n, box_mpch, power, seed, fixed_amplitude=True)
+    kx, ky, kz = cosmo_box.wavenumbers(n, box_mpch)
+    k = np.sqrt(kx * kx + ky * ky + kz * kz)
+    keep = cosmo_box.nyquist_mask(n)
+    expected = power(np.where(k > 0, k, 1.0)) / box_mpch**3
+    np.testing.assert_allclose(np.abs(fixed[keep]) ** 2, np.broadcast_to(expected, k.shape)[keep], rtol=1e-12)
+    assert np.all(fixed[~keep] == 0)
+    np.testing.assert_allclose(fixed[keep] / np.abs(fixed[keep]), plain[keep] / np.abs(plain[keep]), rtol=0, atol=1e-12)
+    inverted = cosmo_box.gaussian_field(n, box_mpch, power, seed, fixed_amplitude=True, invert_phases=True)
+    assert np.array_equal(inverted, -fixed)
+
+    cell = 50000.0 / n
+    q = cosmo_box.lattice_positions(n, 50000.0, offset=0.0)
+    disp = {}
+    for lpt in ("1", "2"):
+        for flip in ((), ("--invert-phases",)):
+            data = cosmo_box.make(ic_args("--n", str(n), "--seed", str(seed), "--lpt", lpt, "--fixed-amplitude", *flip))
+            d = data.particles[1]["Coordinates"] - q
+            disp[lpt, bool(flip)] = (d + 25000.0) % 50000.0 - 25000.0
+    np.testing.assert_allclose(disp["1", True], -disp["1", False], rtol=0, atol=1e-9 * cell)
+    # 2LPT: x - q = +-psi1 + psi2, so half the sum of the pair is psi2 and half the difference psi1
+    half_sum = 0.5 * (disp["2", False] + disp["2", True])
+    np.testing.assert_allclose(0.5 * (disp["2", False] - disp["2", True]), disp["1", False], rtol=0, atol=1e-9 * cell)
+    assert 0 < np.abs(half_sum).max() < 0.1 * np.abs(disp["1", False]).max()
