@@ -276,7 +276,7 @@ class Domain:
         gleave = np.flatnonzero(~gstay)
         gorder = gleave[np.argsort(dest[gas][gleave], kind="stable")]
         gcounts = np.bincount(dest[gas][gleave], minlength=comm.size)
-        self.last_moved = (stay, order, counts, new_order, gstay, gorder, gcounts)
+        self.last_moved = (_placement(stay, new_order), order, counts, _placement(gstay, None), gorder, gcounts)
         for name in particles.field_names():
             array = getattr(particles, name)
             if table[name].per_type():
@@ -290,14 +290,14 @@ class Domain:
         return out
 
     def _moved_all(self, array):
-        stay, order, counts, new_order = self.last_moved[:4]
+        place, order, counts = self.last_moved[:3]
         array = np.asarray(array)
-        return np.concatenate((array[stay], self.comm.alltoallv(array[order], counts)))[new_order]
+        return place.build(array, self.comm.alltoallv(array[order], counts))
 
     def _moved_gas(self, array):
-        gstay, gorder, gcounts = self.last_moved[4:]
+        place, gorder, gcounts = self.last_moved[3:]
         array = np.asarray(array)
-        return np.concatenate((array[gstay], self.comm.alltoallv(array[gorder], gcounts)))
+        return place.build(array, self.comm.alltoallv(array[gorder], gcounts))
 
     def move_arrays(self, arrays_all=(), arrays_gas=()):
         """Send arrays aligned with the particles (or with the gas) along with the last exchange
@@ -334,6 +334,43 @@ class Domain:
         iz = _unspread_array(self.top_key)
         corner = origin + cell * np.column_stack((ix, iy, iz)).astype(np.float64)
         return corner, side / 2.0 ** self.top_level
+
+
+class _placement:
+    """Where the stayers and the arrivals go in an exchanged array: the result is
+    concatenate((array[stay], received))[new_order] (new_order None: the identity), built with
+    one gather of the stayers straight into place instead of three whole-array copies."""
+
+    def __init__(self, stay, new_order):
+        self.stay_idx = np.flatnonzero(stay)
+        nstay = len(self.stay_idx)
+        if new_order is None:
+            self.n = None
+            return
+        src = np.asarray(new_order, dtype=np.int64)
+        self.n = len(src)
+        local = src < nstay
+        self.dst_local = np.flatnonzero(local)
+        self.take_local = self.stay_idx[src[local]]
+        self.dst_recv = np.flatnonzero(~local)
+        self.take_recv = src[~local] - nstay
+        # the common case (one particle type, or nothing reordered): stayers first, in order
+        self.stayers_first = bool(np.array_equal(self.dst_local, np.arange(len(self.dst_local))))
+
+    def build(self, array, received):
+        nstay = len(self.stay_idx)
+        if self.n is None or self.stayers_first:
+            out = np.empty((nstay + len(received),) + array.shape[1:], dtype=array.dtype)
+            np.take(array, self.stay_idx if self.n is None else self.take_local, axis=0, out=out[:nstay])
+            if self.n is None:
+                out[nstay:] = received
+            else:
+                out[self.dst_recv] = received[self.take_recv]
+            return out
+        out = np.empty((self.n,) + array.shape[1:], dtype=array.dtype)
+        out[self.dst_local] = array[self.take_local]
+        out[self.dst_recv] = received[self.take_recv]
+        return out
 
 
 def _unspread_array(v):
