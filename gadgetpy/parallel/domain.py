@@ -29,6 +29,7 @@ from gadgetpy.gravity.tree import BITS, MAXLEVEL, _unspread, cube_keys, morton_k
 from gadgetpy.particles import Particles
 
 GROUPSIZE = 128
+CUT_REFINEMENT = 64  # top leaves at a domain boundary hold <= 1 / (64 size) of the work
 ROOT_SLACK = 1.125  # open boundaries: root cube side = slack x the particles' extent
 
 
@@ -183,10 +184,10 @@ class Domain:
             self.root = root_cube(comm, particles.pos, self.box)
         keys = self.keys(particles.pos)
         self.top_level, self.top_key, self.top_count = self._top_tree(keys)
-        ntop = len(self.top_key)
-        leaf = self.top_leaf_of(keys)
         w = np.ones(len(keys)) if work is None else np.asarray(work, dtype=np.float64)
-        leaf_work = comm.exact_sum(np.bincount(leaf, weights=w, minlength=ntop))
+        leaf, leaf_work = self._refine_at_cuts(keys, w) if work is not None and comm.size > 1 else \
+            self._leaf_work(keys, w)
+        ntop = len(self.top_key)
         # the top leaves in Peano-Hilbert order, cut into equal-work segments; if that puts more
         # than memory_limit x the mean particle number on a rank, by a blend of work and particle
         # number with as much work in it as the cap allows (GADGET-4 balances both too)
@@ -204,6 +205,44 @@ class Domain:
         self.ph_order = ph
         self.decompositions += 1
         return self.exchange(particles, self.owner[leaf])
+
+    def _leaf_work(self, keys, w):
+        leaf = self.top_leaf_of(keys)
+        return leaf, self.comm.exact_sum(np.bincount(leaf, weights=w, minlength=len(self.top_key)))
+
+    def _refine_at_cuts(self, keys, w):
+        """Split the top leaves next to a segment boundary until each holds at most
+        1 / (size x CUT_REFINEMENT) of the total work (or no more than GROUPSIZE particles):
+        a boundary then falls within half of that of the equal-work cut. The top tree's
+        threshold alone leaves leaves of up to 1 / (size x TopNodeFactor) of the particles,
+        and in a concentrated region as much of the work: a few per cent of imbalance on 2
+        ranks. Only the leaves at the P - 1 cuts are refined, so the top tree grows by O(P)."""
+        comm = self.comm
+        for _ in range(MAXLEVEL):
+            leaf, leaf_work = self._leaf_work(keys, w)
+            total = leaf_work.sum()
+            if total <= 0:
+                return leaf, leaf_work
+            ph = np.argsort(_cube_hilbert(self.top_key), kind="stable")
+            owner_ph = _segments(leaf_work[ph] / total, comm.size)
+            edge = np.flatnonzero(np.diff(owner_ph))
+            near = np.unique(np.concatenate((ph[edge], ph[edge + 1])))
+            split = near[(leaf_work[near] > total / (comm.size * CUT_REFINEMENT))
+                         & (self.top_count[near] > GROUPSIZE) & (self.top_level[near] < MAXLEVEL)]
+            if not len(split):
+                return leaf, leaf_work
+            keep = np.ones(len(self.top_key), dtype=np.bool_)
+            keep[split] = False
+            lev = self.top_level[split]
+            shift = (3 * (MAXLEVEL - lev - 1)).astype(np.uint64)
+            child_key = np.repeat(self.top_key[split], 8) | (np.tile(np.arange(8, dtype=np.uint64), len(split))
+                                                             << np.repeat(shift, 8))
+            level = np.concatenate((self.top_level[keep], np.repeat(lev + 1, 8)))
+            key = np.concatenate((self.top_key[keep], child_key))
+            order = np.argsort(key)
+            self.top_level, self.top_key = level[order], key[order]
+            self.top_count = comm.sum(np.bincount(self.top_leaf_of(keys), minlength=len(self.top_key)).astype(np.int64))
+        return self._leaf_work(keys, w)
 
     def top_internal_counts_ok(self, keys):
         """Every top node the top tree splits still holds more than GROUPSIZE particles."""
