@@ -294,7 +294,11 @@ class Simulation:
             w = module.work()
             if w is not None:
                 work = w if work is None else work + w
+        before = self.domain.decompositions
         new = self.domain.decompose(old, work) if full else self.domain.update(old, work)
+        if self.domain.decompositions != before and self.comm.size > 1:
+            self.info_log.write(f"domain decomposition {self.domain.decompositions} at step {self.step}: "
+                                f"{len(self.domain.top_key)} top leaves\n")
         if new is not old:
             self.particles = new
             for module in self.modules:

@@ -119,7 +119,7 @@ def wrapped(pos, box):
 class Domain:
     """The decomposition of one run (identical on every rank)."""
 
-    def __init__(self, comm, box, top_node_factor=8.0, imbalance_limit=1.1, memory_limit=1.5):
+    def __init__(self, comm, box, top_node_factor=8.0, imbalance_limit=1.025, memory_limit=1.5):
         self.comm = comm
         self.box = None if box is None else np.asarray(box, dtype=np.float64).reshape(3)
         self.top_node_factor = float(top_node_factor)
