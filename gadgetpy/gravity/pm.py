@@ -112,15 +112,28 @@ def _cic_weights(x, inv_h, n):
     return i, j, f
 
 
+@njit(cache=True, inline="always")
+def _local(i, s, n):
+    """Index in a box of the periodic mesh that starts at node s (node i of a mesh of n)."""
+    j = i - s
+    return j + n if j < 0 else j
+
+
 @njit(parallel=True, cache=True)
-def cic_interpolate(pos, grids, inv_h):
-    """Values of the meshes grids (nf, n0, n1, n2) at the particles (CIC): (N, nf)."""
-    nf, n0, n1, n2 = grids.shape
+def cic_interpolate(pos, grids, inv_h, start, nglobal):
+    """Values of the meshes grids (nf, m0, m1, m2) at the particles (CIC): (N, nf). The meshes
+    hold the box of the periodic mesh nglobal that starts at node start (the whole mesh: zeros)."""
+    nf = grids.shape[0]
+    n0, n1, n2 = nglobal[0], nglobal[1], nglobal[2]
+    s0, s1, s2 = start[0], start[1], start[2]
     out = np.empty((pos.shape[0], nf))
     for p in prange(pos.shape[0]):
         i0, i1, fx = _cic_weights(pos[p, 0], inv_h, n0)
         j0, j1, fy = _cic_weights(pos[p, 1], inv_h, n1)
         k0, k1, fz = _cic_weights(pos[p, 2], inv_h, n2)
+        i0, i1 = _local(i0, s0, n0), _local(i1, s0, n0)
+        j0, j1 = _local(j0, s1, n1), _local(j1, s1, n1)
+        k0, k1 = _local(k0, s2, n2), _local(k1, s2, n2)
         gx = 1.0 - fx
         gy = 1.0 - fy
         gz = 1.0 - fz
@@ -150,17 +163,20 @@ def _tsc_weights(x, inv_h, n):
 
 
 @njit(parallel=True, cache=True)
-def tsc_interpolate(pos, grids, inv_h, shift, out, weight):
-    """Adds weight x (values of the meshes grids (nf, n0, n1, n2) with nodes at i h + shift,
-    TSC-interpolated at the particles) to out (N, nf)."""
-    nf, n0, n1, n2 = grids.shape
+def tsc_interpolate(pos, grids, inv_h, shift, out, weight, start, nglobal):
+    """Adds weight x (values of the meshes grids (nf, m0, m1, m2) with nodes at i h + shift,
+    TSC-interpolated at the particles) to out (N, nf). The meshes hold the box of the periodic
+    mesh nglobal that starts at node start (the whole mesh: start zeros)."""
+    nf = grids.shape[0]
+    n0, n1, n2 = nglobal[0], nglobal[1], nglobal[2]
+    s0, s1, s2 = start[0], start[1], start[2]
     for p in prange(pos.shape[0]):
         x0, x1, x2, u0, u1, u2 = _tsc_weights(pos[p, 0] - shift, inv_h, n0)
         y0, y1, y2, v0, v1, v2 = _tsc_weights(pos[p, 1] - shift, inv_h, n1)
         z0, z1, z2, t0, t1, t2 = _tsc_weights(pos[p, 2] - shift, inv_h, n2)
-        ix = (x0, x1, x2)
-        iy = (y0, y1, y2)
-        iz = (z0, z1, z2)
+        ix = (_local(x0, s0, n0), _local(x1, s0, n0), _local(x2, s0, n0))
+        iy = (_local(y0, s1, n1), _local(y1, s1, n1), _local(y2, s1, n1))
+        iz = (_local(z0, s2, n2), _local(z1, s2, n2), _local(z2, s2, n2))
         wx = (u0, u1, u2)
         wy = (v0, v1, v2)
         wz = (t0, t1, t2)
@@ -223,13 +239,16 @@ def _workers():
 
 
 @njit(cache=True)
-def assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, inv_unit, order):
+def assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, inv_unit, order, start, size):
     """Mass per mesh node in integer units of 1 / inv_unit (TSC for order 3, CIC for 2; nodes at
-    i h + shift). Integer sums are exact, so the mesh does not depend on the order in which
-    particles are assigned, nor on how many ranks assign them and add their meshes: the mesh
-    force has the same bits on any number of ranks (the rounding of each contribution to the
-    unit, ~1e-18 of the total mass, is far below the mesh's own error)."""
-    grid = np.zeros((n0, n1, n2), dtype=np.int64)
+    i h + shift), on the box of ``size`` nodes of the periodic (n0, n1, n2) mesh that starts at
+    node ``start`` (the whole mesh: start 0, size n). Integer sums are exact, so the mesh does
+    not depend on the order in which particles are assigned, nor on how many ranks assign them
+    and add their meshes: the mesh force has the same bits on any number of ranks (the rounding
+    of each contribution to the unit, ~1e-18 of the total mass, is far below the mesh's own
+    error)."""
+    grid = np.zeros((size[0], size[1], size[2]), dtype=np.int64)
+    s0, s1, s2 = start[0], start[1], start[2]
     ix = np.empty(3, dtype=np.int64)
     iy = np.empty(3, dtype=np.int64)
     iz = np.empty(3, dtype=np.int64)
@@ -256,8 +275,65 @@ def assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, inv_unit, order):
             for b in range(npts):
                 mab = ma * wy[b]
                 for c in range(npts):
-                    grid[ix[a], iy[b], iz[c]] += np.int64(np.rint(mab * wz[c]))
+                    grid[_local(ix[a], s0, n0), _local(iy[b], s1, n1), _local(iz[c], s2, n2)] += \
+                        np.int64(np.rint(mab * wz[c]))
     return grid
+
+
+@njit(cache=True)
+def _touched(pos, inv_h, shifts, n0, n1, n2, order):
+    """Per axis, which mesh planes the particles' assignment stencils reach (for every shift)."""
+    t0 = np.zeros(n0, dtype=np.bool_)
+    t1 = np.zeros(n1, dtype=np.bool_)
+    t2 = np.zeros(n2, dtype=np.bool_)
+    for shift in shifts:
+        for p in range(pos.shape[0]):
+            if order == 3:
+                a, b, c, w0, w1, w2 = _tsc_weights(pos[p, 0] - shift, inv_h, n0)
+                t0[a] = t0[b] = t0[c] = True
+                a, b, c, w0, w1, w2 = _tsc_weights(pos[p, 1] - shift, inv_h, n1)
+                t1[a] = t1[b] = t1[c] = True
+                a, b, c, w0, w1, w2 = _tsc_weights(pos[p, 2] - shift, inv_h, n2)
+                t2[a] = t2[b] = t2[c] = True
+            else:
+                a, b, f = _cic_weights(pos[p, 0] - shift, inv_h, n0)
+                t0[a] = t0[b] = True
+                a, b, f = _cic_weights(pos[p, 1] - shift, inv_h, n1)
+                t1[a] = t1[b] = True
+                a, b, f = _cic_weights(pos[p, 2] - shift, inv_h, n2)
+                t2[a] = t2[b] = True
+    return t0, t1, t2
+
+
+def _cyclic_cover(touched):
+    """(start, length) of the shortest cyclic interval of planes that holds every touched one:
+    the complement of the longest cyclic run of untouched planes."""
+    n = len(touched)
+    if touched.all():
+        return 0, n
+    if not touched.any():
+        return 0, 0
+    idx = np.flatnonzero(touched)
+    gaps = np.diff(np.append(idx, idx[0] + n)) - 1  # untouched planes after each touched one
+    k = int(np.argmax(gaps))
+    start = int(idx[(k + 1) % len(idx)])
+    return start, n - int(gaps[k])
+
+
+def local_box(pos, inv_h, shifts, shape, order):
+    """start (3,) and size (3,) of the box of mesh nodes this rank's particles touch."""
+    t = _touched(pos, inv_h, np.asarray(shifts, dtype=np.float64), shape[0], shape[1], shape[2], order)
+    cover = [_cyclic_cover(x) for x in t]
+    return np.array([c[0] for c in cover], dtype=np.int64), np.array([c[1] for c in cover], dtype=np.int64)
+
+
+def _box_planes(start, size, n, lo, hi):
+    """Positions j in a box (start, size) along an axis of n planes whose plane (start + j) % n
+    lies in [lo, hi), and those planes."""
+    j = np.arange(size, dtype=np.int64)
+    g = (start + j) % n
+    inside = (g >= lo) & (g < hi)
+    return j[inside], g[inside]
 
 
 def _planes(n, size):
@@ -280,10 +356,12 @@ def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True
     every slab to its owner, which adds them (exactly); the forward transform runs along z and
     y on the slabs, an Alltoallv transposes to y-slabs, then along x; the inverse in reverse. The
     same sequence of one-dimensional transforms runs on one rank, so the mesh force has the same
-    bits on any number of ranks. The force and potential slabs are then gathered for the
-    interpolation at the particles. Communication and memory per rank are O(mesh) for now (the
-    assignment and interpolation exchange whole slabs); sending only the planes a domain touches
-    is what a large-rank run needs next."""
+    bits on any number of ranks. Each rank assigns onto, and interpolates from, only the box of
+    mesh nodes its particles' stencils touch (per axis the shortest cyclic interval, so a domain
+    across the periodic boundary stays compact): the planes of that box go to their slab owners
+    and the force and potential values of it come back (Alltoallv both ways), so memory and
+    traffic per rank are the mesh slab plus the domain's box, ~ mesh / P for compact domains,
+    like GADGET-2's pm_periodic."""
     import scipy.fft
 
     from gadgetpy.parallel.comm import SerialComm
@@ -309,14 +387,54 @@ def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True
     ntot = int(comm.sum(len(mass)))
     unit = 2.0 ** (math.ceil(math.log2(max(mmax * ntot, 1e-300))) - 61)
 
+    # the box of mesh nodes each rank's particles touch (assignment and interpolation stencils)
+    full = np.array(shape, dtype=np.int64)
+    if P == 1:
+        bstart, bsize = np.zeros(3, dtype=np.int64), full.copy()
+    else:
+        bstart, bsize = local_box(pos, inv_h, shifts, shape, order)
+    boxes = comm.allgatherv(np.concatenate((bstart, bsize))[None, :]).reshape(P, 6)
+
+    def wrapped_range(start, size, n):
+        return (start + np.arange(size, dtype=np.int64)) % n
+
     def density_slab(shift):
-        grid = assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, 1.0 / unit, order)
+        grid = assign_fixed(pos, mass, inv_h, shift, n0, n1, n2, 1.0 / unit, order, bstart, bsize)
         if P == 1:
             return grid.astype(np.float64) * unit, int(grid.sum())
-        counts = np.array([(xs[r + 1] - xs[r]) * n1 * n2 for r in range(P)], dtype=np.int64)
-        got = comm.alltoallv(grid.reshape(-1), counts).reshape(P, x1 - x0, n1, n2)
-        mine = got.sum(axis=0)  # integers: exact in any order
+        # the planes of my box to their slab owners; each adds what it gets (integers: exact)
+        blocks = [grid[_box_planes(bstart[0], bsize[0], n0, xs[r], xs[r + 1])[0]].reshape(-1) for r in range(P)]
+        got = comm.alltoallv(np.concatenate(blocks), np.array([len(b) for b in blocks], dtype=np.int64))
+        mine = np.zeros((x1 - x0, n1, n2), dtype=np.int64)
+        off = 0
+        for q in range(P):
+            qs, qm = boxes[q, :3], boxes[q, 3:]
+            j, g = _box_planes(qs[0], qm[0], n0, x0, x1)
+            cnt = len(j) * int(qm[1]) * int(qm[2])
+            if cnt:
+                mine[np.ix_(g - x0, wrapped_range(qs[1], qm[1], n1), wrapped_range(qs[2], qm[2], n2))] += \
+                    got[off:off + cnt].reshape(len(j), qm[1], qm[2])
+            off += cnt
         return mine.astype(np.float64) * unit, int(comm.sum(int(mine.sum())))
+
+    def box_meshes(slabs):
+        """The force and potential meshes on my box, from the slab owners."""
+        nfield = slabs.shape[0]
+        blocks = []
+        for q in range(P):
+            qs, qm = boxes[q, :3], boxes[q, 3:]
+            j, g = _box_planes(qs[0], qm[0], n0, x0, x1)
+            blocks.append(slabs[np.ix_(np.arange(nfield), g - x0, wrapped_range(qs[1], qm[1], n1),
+                                       wrapped_range(qs[2], qm[2], n2))].reshape(-1))
+        got = comm.alltoallv(np.concatenate(blocks), np.array([len(b) for b in blocks], dtype=np.int64))
+        meshes = np.empty((nfield, bsize[0], bsize[1], bsize[2]))
+        off = 0
+        for r in range(P):
+            j, g = _box_planes(bstart[0], bsize[0], n0, xs[r], xs[r + 1])
+            cnt = nfield * len(j) * int(bsize[1]) * int(bsize[2])
+            meshes[:, j] = got[off:off + cnt].reshape(nfield, len(j), bsize[1], bsize[2])
+            off += cnt
+        return meshes
 
     def transpose(a, forward):
         """x-slabs (nx, n1, m) <-> y-slabs (n0, ny, m) of a complex mesh."""
@@ -365,15 +483,11 @@ def pm_forces(pos, mass, G, boxsize, pmgrid, asmth=ASMTH_DEFAULT, potential=True
             slabs[ax] = backward(-1j * ks_s[ax] * ph)
         if potential:
             slabs[3] = backward(ph)
-        if P == 1:
-            meshes = slabs
-        else:  # every rank's slabs, for the interpolation at its particles
-            got = comm.allgatherv(np.ascontiguousarray(np.moveaxis(slabs, 1, 0)))  # (n0, nf, n1, n2)
-            meshes = np.ascontiguousarray(np.moveaxis(got, 1, 0))
+        meshes = slabs if P == 1 else box_meshes(slabs)
         if order == 3:
-            tsc_interpolate(pos, meshes, inv_h, shift, vals, weight)
+            tsc_interpolate(pos, meshes, inv_h, shift, vals, weight, bstart, full)
         else:
-            vals += weight * cic_interpolate(pos - shift, meshes, inv_h)
+            vals += weight * cic_interpolate(pos - shift, meshes, inv_h, bstart, full)
     acc = G * vals[:, :3]
     pot = None
     if potential:

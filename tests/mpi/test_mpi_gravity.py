@@ -28,3 +28,21 @@ def test_distributed_tree_forces_equal_single_rank_bitwise(geometry):
     # equal work per particle at the first decomposition: the cut falls at half the particles,
     # to within one top leaf (at most N / (2 ranks x TopNodeFactor 8) = 750 particles)
     assert abs(counts[0] - counts[1]) <= 2 * 750
+
+
+def test_distributed_mesh_force_equals_single_rank_bitwise():
+    # TSC + interlacing and CIC, a stretched box (16 x 16 x 32 mesh); rank 0's particles lie
+    # within 0.1 L of x = 0 on both sides of the periodic boundary, rank 1's fill the rest
+    # with a clump. Each rank works on the box of mesh nodes its particles touch; the mesh is
+    # summed in integer units, so the forces must be the single-rank bits.
+    out = checks(run_worker("pm_worker", timeout=600))
+    for rank in (0, 1):
+        assert out["same_order3"][rank][0] == "1", out["same_order3"][rank]
+        assert out["same_order2"][rank][0] == "1", out["same_order2"][rank]
+    start, size, shape = ([int(v) for v in out["box"][0][3 * k:3 * k + 3]] for k in range(3))
+    # rank 0: x / h in (14.4, 16) and [0, 1.6) on 16 planes; TSC reaches the nodes c - 1 .. c + 1
+    # around the nearest node c = floor(x / h + 1/2), the interlaced mesh (nodes at +h/2)
+    # c = floor(x / h): planes 13, 14, 15, 0, 1, 2, 3, a cyclic box of 7 from 13; y, z filled
+    assert shape == [16, 16, 32]
+    assert start[0] == 13 and size[0] == 7, (start, size)
+    assert size[1:] == shape[1:]
