@@ -328,7 +328,10 @@ class Simulation:
         if self.modules:
             p = self.particles
             factor = self.integrator.per_particle("kick", ti0, ti1)
-            p.vel[active] += p.acc[active] * factor[:, None]
+            if len(active) == p.n:  # everybody (active is then 0 .. n-1): no gather and scatter
+                p.vel += p.acc * factor[:, None]
+            else:
+                p.vel[active] += p.acc[active] * factor[:, None]
             dt = factor if not self.comoving else self.integrator.per_particle("time", ti0, ti1)
             for module in self.modules:
                 module.kick(self, active, dt)

@@ -141,13 +141,18 @@ class GravityModule(Module):
             acc0, _, _ = self._forces(sim, None)
             self._aold = np.sqrt((acc0 ** 2).sum(axis=1))
         acc, pot, nint = self._forces(sim, None if all_active else mask)
-        p.acc[active] += acc[active]
-        if self._aold is None or len(self._aold) != n:
-            self._aold = np.zeros(n)
-        self._aold[active] = np.sqrt((acc[active] ** 2).sum(axis=1))
-        if self._work is None or len(self._work) != n:
-            self._work = np.ones(n)
-        self._work[active] = nint[active]
+        if len(active) == n:  # every local particle (active is 0 .. n-1): whole arrays
+            p.acc += acc
+            self._aold = np.sqrt((acc ** 2).sum(axis=1))  # the same formula as below: the same bits
+            self._work = nint.astype(np.float64)
+        else:
+            p.acc[active] += acc[active]
+            if self._aold is None or len(self._aold) != n:
+                self._aold = np.zeros(n)
+            self._aold[active] = np.sqrt((acc[active] ** 2).sum(axis=1))
+            if self._work is None or len(self._work) != n:
+                self._work = np.ones(n)
+            self._work[active] = nint[active]
         self.interactions = float(nint[active].mean()) if len(active) else 0.0
         if all_active:
             self._pot = pot
