@@ -7,8 +7,10 @@ collective call (as it would in a particle exchange), and the job must still end
     fail_worker.py bad-share IC         both ranks read their share of IC and load it as a run
                                         does; only rank 1's share has the bad value
 
-Each prints ``failing-at <unix time>`` on stdout just before the failure.
+Each writes ``<unix time>`` to $FAIL_MARK (and ``failing-at <unix time>`` on stdout) just before
+the failure.
 """
+import os
 import sys
 import time
 
@@ -18,7 +20,15 @@ from gadgetpy.parallel.comm import world
 
 
 def mark():
-    print(f"failing-at {time.time():.6f}", flush=True)
+    """The time of the failure, in the file $FAIL_MARK (durable even when the launcher drops
+    the output of an aborted job) and on stdout."""
+    now = f"{time.time():.6f}"
+    if os.environ.get("FAIL_MARK"):
+        with open(os.environ["FAIL_MARK"], "w") as f:
+            f.write(now)
+            f.flush()
+            os.fsync(f.fileno())
+    print(f"failing-at {now}", flush=True)
 
 
 def main(argv):

@@ -14,16 +14,20 @@ pytestmark = pytest.mark.mpi
 LIMIT = 20.0  # seconds from the failure to the end of the job; measured: well under 1 s
 
 
-def seconds_after_failure(result):
-    marked = re.search(r"failing-at (\d+\.\d+)", result.stdout)
-    assert marked, (result.stdout, result.stderr)
-    return time.time() - float(marked.group(1))
+def failing(mode, arg, tmp_path):
+    """Run fail_worker; returns the result and the seconds from the failure to the job's end
+    (the worker writes the time of the failure to a file: the launcher may drop the stdout of
+    an aborted job)."""
+    mark = tmp_path / "failing_at.txt"
+    result = run_worker("fail_worker", mode, arg, timeout=60, env={"FAIL_MARK": str(mark)})
+    ended = time.time()
+    assert mark.exists(), (result.stdout, result.stderr)
+    return result, ended - float(mark.read_text())
 
 
 def test_user_error_on_one_rank_stops_the_job(tmp_path):
     missing = tmp_path / "no_such_ics.hdf5"
-    result = run_worker("fail_worker", "missing-ic", missing, timeout=60)
-    after = seconds_after_failure(result)
+    result, after = failing("missing-ic", missing, tmp_path)
     assert result.returncode != 0
     assert f"gadgetpy: error: (rank 1) {missing}: file not found" in result.stderr
     assert "Traceback" not in result.stderr
@@ -32,18 +36,16 @@ def test_user_error_on_one_rank_stops_the_job(tmp_path):
 
 
 def test_unexpected_exception_on_one_rank_stops_the_job_with_its_traceback(tmp_path):
-    result = run_worker("fail_worker", "bug", tmp_path / "any.hdf5", timeout=60)
-    after = seconds_after_failure(result)
+    result, after = failing("bug", tmp_path / "any.hdf5", tmp_path)
     assert result.returncode != 0
     assert "Traceback" in result.stderr and "in broken" in result.stderr
     assert "gadgetpy: error: (rank 1) RuntimeError: injected failure on rank 1" in result.stderr
     assert after < LIMIT, after
 
 
-def test_an_exit_status_on_one_rank_stops_the_job():
+def test_an_exit_status_on_one_rank_stops_the_job(tmp_path):
     """A rank that only exits (here argparse's status 2) would leave the other waiting forever."""
-    result = run_worker("fail_worker", "bad-args", "frobnicate", timeout=60)
-    after = seconds_after_failure(result)
+    result, after = failing("bad-args", "frobnicate", tmp_path)
     assert result.returncode != 0
     assert "invalid choice: 'frobnicate'" in result.stderr
     assert after < LIMIT, after
@@ -59,8 +61,7 @@ def test_bad_value_in_one_ranks_share_stops_the_job(tmp_path):
                         particles={1: {"Coordinates": pos, "Velocities": np.zeros((n, 3)), "ParticleIDs": ids}})
     path = str(tmp_path / "ics.hdf5")
     formats.write_file(data, path)
-    result = run_worker("fail_worker", "bad-share", path, timeout=60)
-    after = seconds_after_failure(result)
+    result, after = failing("bad-share", path, tmp_path)
     assert result.returncode != 0
     assert re.search(rf"gadgetpy: error: \(rank 1\) {re.escape(path)}: dataset PartType1/Coordinates has 1 "
                      rf"non-finite values \(first: particle ID {n - 2}", result.stderr), result.stderr
