@@ -7,6 +7,10 @@ from gadgetpy.gravity.softening import support_radius
 from gadgetpy.modules import Module
 from gadgetpy.parallel.comm import comm_of
 
+# a particle's work (the domain decomposition's weight) is this fraction of its previous work plus
+# the rest of its latest measured cost: damps the response to timing noise and the overshoot of
+# a boundary that moves particles to a rank with another cost per interaction
+WORK_MEMORY = 0.5
 
 def _get(params, name, default=None):
     try:
@@ -141,10 +145,12 @@ class GravityModule(Module):
             acc0, _, _ = self._forces(sim, None)
             self._aold = np.sqrt((acc0 ** 2).sum(axis=1))
         acc, pot, nint = self._forces(sim, None if all_active else mask)
+        cost = self._rank_cost(nint[active])
         if len(active) == n:  # every local particle (active is 0 .. n-1): whole arrays
             p.acc += acc
             self._aold = np.sqrt((acc ** 2).sum(axis=1))  # the same formula as below: the same bits
-            self._work = nint.astype(np.float64)
+            self._work = nint * cost if self._work is None or len(self._work) != n else \
+                WORK_MEMORY * self._work + (1.0 - WORK_MEMORY) * nint * cost
         else:
             p.acc[active] += acc[active]
             if self._aold is None or len(self._aold) != n:
@@ -152,13 +158,30 @@ class GravityModule(Module):
             self._aold[active] = np.sqrt((acc[active] ** 2).sum(axis=1))
             if self._work is None or len(self._work) != n:
                 self._work = np.ones(n)
-            self._work[active] = nint[active]
+            self._work[active] = WORK_MEMORY * self._work[active] + (1.0 - WORK_MEMORY) * nint[active] * cost
         self.interactions = float(nint[active].mean()) if len(active) else 0.0
         if all_active:
             self._pot = pot
             self._pot_pos = p.pos.copy()
         else:
             self._pot = None
+
+    def _rank_cost(self, nint_active):
+        """The work of a particle is its interaction count times this rank's measured walk time
+        per interaction relative to the mean over the ranks (1 on one rank). Interactions do not
+        all cost the same (particle-particle against node, cache behaviour of dense regions):
+        on 2 ranks of a Plummer sphere with equal counts the walks differed by 6.5%. The
+        decomposition balances the measured times; the forces do not depend on it."""
+        if self.comm.size == 1:
+            return 1.0
+        from gadgetpy.parallel.let import distributed_tree_forces
+
+        seconds = float(getattr(distributed_tree_forces, "last_traffic", {}).get("seconds", {}).get("walk", 0.0))
+        count = float(np.sum(nint_active))
+        total_seconds, total_count = self.comm.exact_sum(np.array([seconds, count]))
+        if seconds <= 0 or count <= 0 or total_seconds <= 0:
+            return 1.0
+        return (seconds / count) / (total_seconds / total_count)
 
     def _potential(self, sim):
         p = sim.particles
