@@ -244,11 +244,12 @@ class Domain:
             self.top_count = comm.sum(np.bincount(self.top_leaf_of(keys), minlength=len(self.top_key)).astype(np.int64))
         return self._leaf_work(keys, w)
 
-    def top_internal_counts_ok(self, keys):
-        """Every top node the top tree splits still holds more than GROUPSIZE particles."""
+    def top_internal_counts_ok(self, leaf):
+        """Every top node the top tree splits still holds more than GROUPSIZE particles (leaf:
+        the top leaf of each local particle)."""
         if len(self.top_key) <= 1:
             return True
-        counts = self.comm.sum(np.bincount(self.top_leaf_of(keys), minlength=len(self.top_key)).astype(np.int64))
+        counts = self.comm.sum(np.bincount(leaf, minlength=len(self.top_key)).astype(np.int64))
         self.top_count = counts
         # a parent at level l - 1 of the top leaves: all leaves with the same key prefix
         for lev in range(int(self.top_level.max()), 0, -1):
@@ -275,14 +276,14 @@ class Domain:
             return particles
         if not self._inside_root(particles.pos):
             return self.decompose(particles, work)
-        keys = self.keys(particles.pos)
-        if not self.top_internal_counts_ok(keys):
+        leaf = self.top_leaf_of(self.keys(particles.pos))
+        if not self.top_internal_counts_ok(leaf):
             return self.decompose(particles, work)
         if work is not None:
             mine = comm.allgather(float(np.sum(work)))
             if max(mine) > self.imbalance_limit * (sum(mine) / len(mine)) and len(self.top_key) > comm.size:
                 return self.decompose(particles, work)
-        return self.exchange(particles, self.owner[self.top_leaf_of(keys)])
+        return self.exchange(particles, self.owner[leaf])
 
     # ------------------------------------------------------------------------- exchange
     def exchange(self, particles, dest):
