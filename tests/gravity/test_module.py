@@ -71,3 +71,30 @@ def test_module_missing_softening_is_parameter_error():
     mod = GravityModule(sim)
     with pytest.raises(ParameterError, match="SofteningComovingClass3"):
         mod.setup(sim)
+
+
+def test_decomposition_work_is_scaled_by_the_measured_cost_of_the_rank():
+    """Work = interactions x (this rank's walk seconds per interaction) / (the mean over ranks):
+    a rank whose walk took 1.3 s for 1e6 interactions, when all ranks took 2.2 s for 2e6 (mean
+    1.1e-6 s each), weighs its interactions 1.3e-6 / 1.1e-6 = 1.1818... (one rank: 1)."""
+    from gadgetpy.parallel import let
+
+    class TwoRanks:
+        size = 2
+
+        def exact_sum(self, x):
+            return np.array([2.2, 2.0e6])
+
+    module = GravityModule.__new__(GravityModule)
+    module.comm = TwoRanks()
+    saved = getattr(let.distributed_tree_forces, "last_traffic", None)
+    let.distributed_tree_forces.last_traffic = {"seconds": {"walk": 1.3}}
+    try:
+        assert module._rank_cost(np.full(1000, 1000)) == pytest.approx(1.3 / 1.1, rel=1e-12)
+    finally:
+        if saved is None:
+            del let.distributed_tree_forces.last_traffic
+        else:
+            let.distributed_tree_forces.last_traffic = saved
+    module.comm = types.SimpleNamespace(size=1)
+    assert module._rank_cost(np.full(10, 5)) == 1.0
