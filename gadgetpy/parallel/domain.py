@@ -83,6 +83,13 @@ def _cube_hilbert(top_key):
     return out
 
 
+def _children(level, key):
+    """The 8 children (levels, keys) of each cube (level, key) of the top tree, cube by cube."""
+    shift = (3 * (MAXLEVEL - level - 1)).astype(np.uint64)
+    return np.repeat(level + 1, 8), (np.repeat(key, 8) | (np.tile(np.arange(8, dtype=np.uint64), len(level))
+                                                          << np.repeat(shift, 8)))
+
+
 def _segments(weights, size):
     """Rank of each item of a sequence cut into ``size`` contiguous pieces of equal weight."""
     cum = np.cumsum(weights)
@@ -165,10 +172,7 @@ class Domain:
             final_count.append(counts[~split])
             level, key = level[split], key[split]
             if len(level):
-                shift = (3 * (MAXLEVEL - level - 1)).astype(np.uint64)
-                level = np.repeat(level + 1, 8)
-                key = (np.repeat(key, 8) | (np.tile(np.arange(8, dtype=np.uint64), len(shift))
-                                            << np.repeat(shift, 8)))
+                level, key = _children(level, key)
         level = np.concatenate(final_level)
         key = np.concatenate(final_key)
         count = np.concatenate(final_count)
@@ -233,11 +237,8 @@ class Domain:
                 return leaf, leaf_work
             keep = np.ones(len(self.top_key), dtype=np.bool_)
             keep[split] = False
-            lev = self.top_level[split]
-            shift = (3 * (MAXLEVEL - lev - 1)).astype(np.uint64)
-            child_key = np.repeat(self.top_key[split], 8) | (np.tile(np.arange(8, dtype=np.uint64), len(split))
-                                                             << np.repeat(shift, 8))
-            level = np.concatenate((self.top_level[keep], np.repeat(lev + 1, 8)))
+            child_level, child_key = _children(self.top_level[split], self.top_key[split])
+            level = np.concatenate((self.top_level[keep], child_level))
             key = np.concatenate((self.top_key[keep], child_key))
             order = np.argsort(key)
             self.top_level, self.top_key = level[order], key[order]
