@@ -9,14 +9,18 @@ Linking: two particles of the linking ("primary") types are friends when their p
 separation is at most the linking length b * (V / N_link)^(1/3), the mean interparticle spacing
 of the linking types (GADGET-4's FOF_LINKLENGTH with FOF_PRIMARY_LINK_TYPES). Particles of the
 other types ("secondary", GADGET-4's FOF_SECONDARY_LINK_TYPES) join the group of their nearest
-primary particle if one lies within a linking length (GADGET-4 searches further out; a secondary
-particle farther than that from every primary one is left ungrouped here). Groups with fewer than
+primary particle if one lies within a linking length (ties: the smaller ID; GADGET-4 searches
+further out; a secondary particle farther than that from every primary one is left ungrouped
+here). Groups with fewer than
 min_len members in all (GADGET-4's FOF_GROUP_MIN_LEN, default 32) are dropped.
 
 The search is grid-based: cells at least one linking length wide, the 27 neighbouring cells of
 each, union-find with path halving; O(N) for a near-uniform distribution. Deterministic: groups
 are numbered by length, longest first, ties by the smallest member ID (GADGET-4's order); the
-catalogue lists each group's member IDs in increasing order.
+catalogue lists each group's member IDs in increasing order. Nothing depends on the order the
+particles come in: a group's sums run over its members in increasing ID, so that the
+distributed finder (gadgetpy.parallel.fof, which runs on-the-fly FOF on several ranks) gives the
+same bits.
 
 Catalogue (GADGET-4 fof_tab names): GroupLen, GroupLenType, GroupMass, GroupMassType,
 GroupPos (= GroupCM, the centre of mass, found around the group's smallest-ID particle, so correct
@@ -62,13 +66,11 @@ def _cell_of(x, box, ncell):
 
 
 @numba.njit(cache=True)
-def _cells(pos, box, ncell):
-    out = np.empty(pos.shape[0], dtype=np.int64)
+def _cell_coords(pos, box, ncell):
+    out = np.empty((pos.shape[0], 3), dtype=np.int64)
     for p in range(pos.shape[0]):
-        ix = _cell_of(pos[p, 0], box, ncell)
-        iy = _cell_of(pos[p, 1], box, ncell)
-        iz = _cell_of(pos[p, 2], box, ncell)
-        out[p] = (ix * ncell + iy) * ncell + iz
+        for k in range(3):
+            out[p, k] = _cell_of(pos[p, k], box, ncell)
     return out
 
 
@@ -98,24 +100,27 @@ def _neighbour_offsets(ncell):
 
 
 @numba.njit(cache=True)
-def _link(spos, box, ll, ncell, start):
-    """Union-find over the particles spos (sorted by cell; cell c holds start[c]:start[c+1]).
-    Returns the root (smallest sorted index of its set) of every particle."""
+def _link(spos, box, ll, ncell, width, start):
+    """Union-find over the particles spos (sorted by cell; window cell c holds start[c]:start[c+1],
+    see _Grid). Returns the root (smallest sorted index of its set) of every particle."""
     n = spos.shape[0]
     parent = np.arange(n)
     ll2 = ll * ll
     offsets = _neighbour_offsets(ncell)
-    for cx in range(ncell):
-        for cy in range(ncell):
-            for cz in range(ncell):
-                c = (cx * ncell + cy) * ncell + cz
+    wx, wy, wz = width[0], width[1], width[2]
+    for cx in range(wx):
+        for cy in range(wy):
+            for cz in range(wz):
+                c = (cx * wy + cy) * wz + cz
                 if start[c] == start[c + 1]:
                     continue
                 for o in range(offsets.shape[0]):
                     nx = (cx + offsets[o, 0]) % ncell
                     ny = (cy + offsets[o, 1]) % ncell
                     nz = (cz + offsets[o, 2]) % ncell
-                    d = (nx * ncell + ny) * ncell + nz
+                    if nx >= wx or ny >= wy or nz >= wz:  # outside the window: no points there
+                        continue
+                    d = (nx * wy + ny) * wz + nz
                     if d < c:  # each pair of cells once (and each cell with itself)
                         continue
                     for i in range(start[c], start[c + 1]):
@@ -135,46 +140,99 @@ def _link(spos, box, ll, ncell, start):
 
 
 @numba.njit(cache=True)
-def _nearest(qpos, spos, box, ll, ncell, start):
+def _nearest(qpos, spos, sids, box, ll, ncell, lo, width, start):
     """Index (into spos) of the nearest point within ll of each query point, -1 if none; ties
-    go to the smaller index."""
+    go to the smaller ID (sids: the IDs of spos), so that the choice does not depend on the
+    order of the points."""
     out = np.full(qpos.shape[0], -1, dtype=np.int64)
     ll2 = ll * ll
     offsets = _neighbour_offsets(ncell)
+    wx, wy, wz = width[0], width[1], width[2]
     for q in range(qpos.shape[0]):
-        cx = _cell_of(qpos[q, 0], box, ncell)
-        cy = _cell_of(qpos[q, 1], box, ncell)
-        cz = _cell_of(qpos[q, 2], box, ncell)
+        cx = (_cell_of(qpos[q, 0], box, ncell) - lo[0]) % ncell
+        cy = (_cell_of(qpos[q, 1], box, ncell) - lo[1]) % ncell
+        cz = (_cell_of(qpos[q, 2], box, ncell) - lo[2]) % ncell
         best = ll2
         for o in range(offsets.shape[0]):
-            d = (((cx + offsets[o, 0]) % ncell) * ncell + (cy + offsets[o, 1]) % ncell) * ncell \
-                + (cz + offsets[o, 2]) % ncell
+            nx = (cx + offsets[o, 0]) % ncell
+            ny = (cy + offsets[o, 1]) % ncell
+            nz = (cz + offsets[o, 2]) % ncell
+            if nx >= wx or ny >= wy or nz >= wz:
+                continue
+            d = (nx * wy + ny) * wz + nz
             for j in range(start[d], start[d + 1]):
                 d2 = _periodic_d2(qpos[q], spos[j], box)
-                if d2 < best or (d2 == best and (out[q] < 0 or j < out[q])):
+                if d2 < best or (d2 == best and (out[q] < 0 or sids[j] < sids[out[q]])):
                     best = d2
                     out[q] = j
     return out
 
 
 # ------------------------------------------------------------------------------ python API
-class _Grid:
-    """Points sorted into cells at least ll wide."""
+def _window(coords, ncell):
+    """Per axis the cyclic range of cells (first cell lo, width cells) that holds all the cell
+    coordinates given: the whole axis less its longest run of empty cells."""
+    lo = np.zeros(3, dtype=np.int64)
+    width = np.full(3, ncell, dtype=np.int64)
+    for k in range(3):
+        used = np.flatnonzero(np.bincount(coords[:, k], minlength=ncell))
+        if len(used) in (0, ncell):
+            continue
+        empty_after = np.diff(np.append(used, used[0] + ncell)) - 1  # empty cells after each used one
+        j = int(np.argmax(empty_after))
+        lo[k] = used[(j + 1) % len(used)]
+        width[k] = ncell - empty_after[j]
+    return lo, width
 
-    def __init__(self, pos, box, ll):
+
+class _Grid:
+    """Points sorted into cells at least ll wide, ncell a side over the periodic box.
+
+    By default every cell of the box is stored (ncell from the number of points). With
+    ``window_of`` (positions that include the points and the later queries, e.g. one rank's),
+    only the cyclic range of cells per axis that holds them is, so that the grid's memory follows
+    the points of a domain rather than the box; ncell is then halved until the window has at most
+    8 cells per point. ids: what ties of ``nearest`` go by (default the input index)."""
+
+    def __init__(self, pos, box, ll, ids=None, ncell=None, window_of=None):
         pos = np.ascontiguousarray(pos, dtype=np.float64)
         n = len(pos)
         by_size = int(box // ll) if ll > 0 else 1
-        by_count = max(1, int(round((2.0 * n) ** (1.0 / 3.0))))  # ~ half a point per cell on average
-        ncell = max(1, min(by_size, by_count, MAX_CELLS_PER_SIDE))
-        if ncell < 3:
-            ncell = 1  # with fewer than 3 cells a side the 27 neighbours would repeat
-        cells = _cells(pos, float(box), ncell)
+        if ncell is None:
+            by_count = max(1, int(round((2.0 * n) ** (1.0 / 3.0))))  # ~ half a point per cell on average
+            ncell = min(by_size, by_count, MAX_CELLS_PER_SIDE)
+        ncell = max(1, min(ncell, by_size))
+        while True:
+            if ncell < 3:
+                ncell = 1  # with fewer than 3 cells a side the 27 neighbours would repeat
+            coords = _cell_coords(pos, float(box), ncell)
+            lo, width = np.zeros(3, dtype=np.int64), np.full(3, ncell, dtype=np.int64)
+            if window_of is None:
+                break
+            lo, width = _window(_cell_coords(np.ascontiguousarray(window_of, dtype=np.float64), float(box), ncell),
+                                ncell)
+            if ncell == 1 or np.prod(width) <= 8 * len(window_of) + 64:
+                break
+            ncell //= 2
+        local = (coords - lo) % ncell
+        cells = (local[:, 0] * width[1] + local[:, 1]) * width[2] + local[:, 2]
         self.order = np.argsort(cells, kind="stable")
         self.pos = np.ascontiguousarray(pos[self.order])
-        self.start = np.zeros(ncell**3 + 1, dtype=np.int64)
-        np.cumsum(np.bincount(cells, minlength=ncell**3), out=self.start[1:])
-        self.ncell, self.box, self.ll = ncell, float(box), float(ll)
+        self.ids = self.order if ids is None else np.ascontiguousarray(np.asarray(ids)[self.order])
+        self.start = np.zeros(int(np.prod(width)) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(cells, minlength=int(np.prod(width))), out=self.start[1:])
+        self.ncell, self.box, self.ll, self.lo, self.width = ncell, float(box), float(ll), lo, width
+
+    def roots(self):
+        """Union-find root (smallest sorted index of its set) of every point, in sorted order."""
+        return _link(self.pos, self.box, self.ll, self.ncell, self.width, self.start)
+
+    def nearest(self, qpos):
+        """Index into the points (input order) of the nearest one within ll of each query
+        point (ties: the smaller ID), -1 if none."""
+        found = _nearest(np.ascontiguousarray(qpos, dtype=np.float64), self.pos, self.ids, self.box, self.ll,
+                         self.ncell, self.lo, self.width, self.start)
+        return np.where(found >= 0, self.order[np.maximum(found, 0)], -1)
 
 
 def _check_box(box, linking_length):
@@ -187,7 +245,7 @@ def _check_box(box, linking_length):
 def _roots(pos, box, linking_length):
     """Set label of each particle (the smallest input index of its FOF set)."""
     grid = _Grid(pos, box, linking_length)
-    root_sorted = _link(grid.pos, grid.box, grid.ll, grid.ncell, grid.start)
+    root_sorted = grid.roots()
     # back to input order; relabel each set by its smallest input index
     roots = np.empty(len(pos), dtype=np.int64)
     roots[grid.order] = grid.order[root_sorted]
@@ -262,53 +320,67 @@ def group_catalogue(snapshot_data, b=0.2, min_len=32, types=(1,)):
     labels[link_idx] = link_idx[_roots(pos[link_idx], box, ll)]
     if other_types:
         sec_idx = np.flatnonzero(~is_link)
-        grid = _Grid(pos[link_idx], box, ll)
-        nearest = _nearest(np.ascontiguousarray(pos[sec_idx]), grid.pos, grid.box, grid.ll, grid.ncell, grid.start)
+        nearest = _Grid(pos[link_idx], box, ll, ids=ids[link_idx]).nearest(pos[sec_idx])
         found = nearest >= 0
-        labels[sec_idx[found]] = labels[link_idx[grid.order[nearest[found]]]]
+        labels[sec_idx[found]] = labels[link_idx[nearest[found]]]
     gid = _number_groups(labels, min_len, ids)
     ngroups = int(gid.max()) + 1 if len(gid) else 0
-
-    member = np.flatnonzero(gid >= 0)
-    g, t, m = gid[member], ptype[member], mass[member]
-    len_type = np.zeros((ngroups, NTYPES), dtype=np.int64)
-    np.add.at(len_type, (g, t), 1)
-    mass_type = np.zeros((ngroups, NTYPES))
-    np.add.at(mass_type, (g, t), m)
-    group_mass = mass_type.sum(axis=1)
-    # centre of mass around the smallest-ID member (GADGET-4 uses the first particle of the group)
-    ref = np.full(ngroups, -1, dtype=np.int64)
-    by_id = member[np.lexsort((ids[member], g))]
-    first = np.ones(len(by_id), dtype=bool)
-    first[1:] = gid[by_id][1:] != gid[by_id][:-1]
-    ref[gid[by_id[first]]] = by_id[first]
-    rel = pos[member] - pos[ref[g]]
-    rel -= box * np.rint(rel / box)
-    cm = np.zeros((ngroups, 3))
-    np.add.at(cm, g, m[:, None] * rel)
-    cm = pos[ref] + cm / group_mass[:, None] if ngroups else np.zeros((0, 3))
-    cm = np.mod(cm, box)
-    cm[cm >= box] -= box
     comoving = int(data.parameters.get("ComovingIntegrationOn", 0)) == 1
     time = float(data.header.get("Time", 0.0))
-    vfac = time**1.5 if comoving else 1.0  # snapshot sqrt(a) dx/dt -> GADGET-4 internal a^2 dx/dt
-    gvel = np.zeros((ngroups, 3))
-    np.add.at(gvel, g, m[:, None] * vel[member])
-    gvel = vfac * gvel / group_mass[:, None] if ngroups else np.zeros((0, 3))
+    member = np.flatnonzero(gid >= 0)
+    member = member[np.argsort(ids[member], kind="stable")]  # sums in member-ID order (any rank count)
+    props = group_properties(gid[member], ptype[member], mass[member], pos[member], vel[member], ngroups, box,
+                             velocity_factor(comoving, time))
+    cat = assemble_catalogue(props, ids[member], ptype[member], gid[member], time, ll, link_types)
+    cat["ParticleGroupNr"] = {tt: gid[ptype == tt] for tt in present}
+    return cat
 
+
+def velocity_factor(comoving, time):
+    """Snapshot velocities (sqrt(a) dx/dt in comoving runs) -> GADGET-4's internal a^2 dx/dt."""
+    return time**1.5 if comoving else 1.0
+
+
+def group_properties(group, ptype, mass, pos, vel, ngroups, box, vfac):
+    """GroupLen(Type), GroupMass(Type), GroupPos (= GroupCM) and GroupVel of groups 0..ngroups-1
+    from their members (group number, type, mass, position, velocity each), which must come in
+    increasing ID within each group: the sums run in that order and the smallest-ID member is
+    the reference of the periodic centre of mass, so the bits depend on the members alone."""
+    len_type = np.zeros((ngroups, NTYPES), dtype=np.int64)
+    np.add.at(len_type, (group, ptype), 1)
+    mass_type = np.zeros((ngroups, NTYPES))
+    np.add.at(mass_type, (group, ptype), mass)
+    group_mass = mass_type.sum(axis=1)
+    # centre of mass around the smallest-ID member (GADGET-4 uses the first particle of the group)
+    _, first = np.unique(group, return_index=True)
+    ref = np.zeros((ngroups, 3))
+    ref[group[first]] = pos[first]
+    rel = pos - ref[group]
+    rel -= box * np.rint(rel / box)
+    cm = np.zeros((ngroups, 3))
+    np.add.at(cm, group, mass[:, None] * rel)
+    cm = ref + cm / group_mass[:, None] if ngroups else np.zeros((0, 3))
+    cm = np.mod(cm, box)
+    cm[cm >= box] -= box
+    gvel = np.zeros((ngroups, 3))
+    np.add.at(gvel, group, mass[:, None] * vel)
+    gvel = vfac * gvel / group_mass[:, None] if ngroups else np.zeros((0, 3))
+    return {"GroupLen": len_type.sum(axis=1), "GroupLenType": len_type, "GroupMass": group_mass,
+            "GroupMassType": mass_type, "GroupPos": cm, "GroupVel": gvel}
+
+
+def assemble_catalogue(props, ids, ptype, group, time, ll, link_types):
+    """The catalogue of group_catalogue from the groups' properties (numbered groups, in number
+    order) and their members (ID, type, group number each)."""
+    ngroups = len(props["GroupLen"])
     # member IDs: type by type, group by group, increasing ID within a group
-    id_order = member[np.lexsort((ids[member], g, t))]
+    id_order = np.lexsort((ids, group, ptype))
     offset_type = np.zeros((ngroups, NTYPES), dtype=np.int64)
     if ngroups:
-        offset_type[1:] = np.cumsum(len_type, axis=0)[:-1]
-    group_nr = {tt: gid[ptype == tt] for tt in present}
-    return {
-        "GroupLen": len_type.sum(axis=1), "GroupLenType": len_type, "GroupMass": group_mass,
-        "GroupMassType": mass_type, "GroupPos": cm, "GroupCM": cm.copy(), "GroupVel": gvel,
-        "GroupAscale": np.full(ngroups, time), "GroupOffsetType": offset_type,
-        "IDs": ids[id_order], "Nids": len(member), "ParticleGroupNr": group_nr, "LinkingLength": ll,
-        "LinkTypes": tuple(link_types),
-    }
+        offset_type[1:] = np.cumsum(props["GroupLenType"], axis=0)[:-1]
+    return dict(props, GroupCM=props["GroupPos"].copy(), GroupAscale=np.full(ngroups, time),
+                GroupOffsetType=offset_type, IDs=ids[id_order], Nids=len(ids), LinkingLength=ll,
+                LinkTypes=tuple(link_types))
 
 
 # ---------------------------------------------------------------------------------- output

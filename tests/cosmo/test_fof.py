@@ -218,3 +218,28 @@ def test_command(tmp_path):
     assert fof.main(parser.parse_args([str(snap), "-b", repr(b)])) == 0
     header, back = fof.read_fof_tab(tmp_path / "fof_tab_007.hdf5")
     np.testing.assert_array_equal(back["GroupLen"], [216, 125, 64, 64])
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_secondary_halfway_between_two_groups_joins_the_smaller_id(reverse):
+    # two 27-point lattices 1.5 apart (linking length 1.0) and a gas particle exactly halfway
+    # between their facing corners (dyadic coordinates: equal distances to the bit): it joins the
+    # group whose corner particle has the smaller ID, in either storage order (the distributed
+    # finder sees the candidates in another order and must choose the same)
+    axis = np.arange(3) * 0.5
+    cube = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    left = np.array([40.0, 40.0, 40.0]) - cube  # corner (40, 40, 40) first
+    right = np.array([41.5, 40.0, 40.0]) + cube  # corner (41.5, 40, 40) first
+    dm = np.concatenate([left, right] if not reverse else [right, left])
+    ids = np.arange(10, 64, dtype=np.uint64)
+    corner_left, corner_right = (0, 27) if not reverse else (27, 0)
+    ids[[corner_left, corner_right]] = (2, 1)  # the right corner has the smaller ID
+    data = SnapshotData(header={"BoxSize": BOX, "MassTable": np.array([0, 1.0, 0, 0, 0, 0]), "Time": 1.0},
+                        particles={1: {"Coordinates": dm, "Velocities": np.zeros((54, 3)), "ParticleIDs": ids},
+                                   0: {"Coordinates": np.array([[40.75, 40.0, 40.0]]), "Velocities": np.zeros((1, 3)),
+                                       "ParticleIDs": np.array([100], dtype=np.uint64), "Masses": np.ones(1)}})
+    b = 1.0 * 54 ** (1 / 3) / BOX
+    cat = fof.group_catalogue(data, b=b, min_len=2)
+    nr = cat["ParticleGroupNr"]
+    assert nr[1][corner_left] != nr[1][corner_right]
+    assert nr[0][0] == nr[1][corner_right]
