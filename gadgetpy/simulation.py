@@ -463,27 +463,36 @@ class Simulation:
             self.timings["timesteps"] += wallclock.perf_counter() - t0
 
     def _write_groups(self, p, parameters, config):
-        """On-the-fly FOF (GADGET-4's FOF option): a fof_tab file beside each snapshot."""
+        """On-the-fly FOF (GADGET-4's FOF option): a fof_tab file beside each snapshot. On several
+        ranks the distributed finder (gadgetpy.parallel.fof) gives the one-rank catalogue's bits;
+        it returns the group number of each local particle (-1: none)."""
         from gadgetpy.analysis.fof import group_catalogue, write_fof_tab
 
         mask = self.params["FOF_PRIMARY_LINK_TYPES"]
         types = tuple(t for t in range(6) if mask >> t & 1)
         if self.boxsize is None or not np.all(self.boxsize == self.boxsize[0]):
             raise ParameterError(f"{self.source}: FOF needs a periodic cubic box (PERIODIC, BoxSize, no LONG_*_BITS)")
-        if self.comm.size > 1:
-            # on several ranks the group finder runs on rank 0 over all particles (gathered there):
-            # memory of one rank holds the whole particle set (a distributed FOF is future work)
-            p = gather_particles(self.comm, p, ("pos", "vel", "mass", "ids"))
-            if p is None:
-                self.comm.barrier()
-                return
-        data = snapshot_data(p, self.header(self.time.t), parameters, config, double=True, long_ids=True)
-        catalogue = group_catalogue(data, b=self.params["FOF_LINKLENGTH"], min_len=self.params["FOF_GROUP_MIN_LEN"],
-                                    types=types)
+        b, min_len = self.params["FOF_LINKLENGTH"], self.params["FOF_GROUP_MIN_LEN"]
+        header = self.header(self.time.t)
         path = os.path.join(self.output_dir, f"fof_tab_{self.snapshot_number:03d}.hdf5")
-        write_fof_tab(catalogue, path, data.header, parameters=parameters)
-        self.info_log.write(f"fof_tab {self.snapshot_number:03d}: {len(catalogue['GroupLen'])} groups\n")
+        if self.comm.size > 1:
+            from gadgetpy.parallel.fof import distributed_groups
+
+            catalogue, group_nr = distributed_groups(self.comm, self.domain, p.pos, p.vel, p.mass, p.ids, p.ptype,
+                                                     float(self.boxsize[0]), b=b, min_len=min_len, types=types,
+                                                     time=self.time.t, comoving=self.comoving)
+        else:
+            data = snapshot_data(p, header, parameters, config, double=True, long_ids=True)
+            catalogue = group_catalogue(data, b=b, min_len=min_len, types=types)
+            group_nr = np.concatenate([catalogue["ParticleGroupNr"].get(t, np.zeros(0, dtype=np.int64))
+                                       for t in range(6)])
+        if self.comm.is_root:
+            write_fof_tab(catalogue, path, header, parameters=parameters)
+            spread = f" ({catalogue['GroupsAcrossRanks']} on several ranks, {catalogue['MergeRounds']} merge rounds)" \
+                if "MergeRounds" in catalogue else ""
+            self.info_log.write(f"fof_tab {self.snapshot_number:03d}: {len(catalogue['GroupLen'])} groups{spread}\n")
         self.comm.barrier()
+        return group_nr
 
     def _outputs_due(self):
         """Write the snapshots due at the current time: a sync point where every particle's step
@@ -605,22 +614,6 @@ class Simulation:
     def close(self):
         for log in (self.energy_log, self.info_log, self.timings_log):
             log.close()
-
-
-def gather_particles(comm, p, names):
-    """The fields ``names`` (carried by all types) of every rank's particles, on rank 0 (a
-    Particles stored type by type; None on the other ranks)."""
-    from gadgetpy.particles import Particles
-
-    ptype = comm.gatherv(p.ptype)
-    arrays = [comm.gatherv(getattr(p, name)) for name in names]
-    if not comm.is_root:
-        return None
-    order = np.argsort(ptype, kind="stable")
-    out = Particles(np.bincount(ptype, minlength=6).astype(np.int64))
-    for name, array in zip(names, arrays):
-        out.allocate(name)[:] = array[order]
-    return out
 
 
 def _ic_exists(path):

@@ -139,10 +139,10 @@ class Ghosts:
         self.my_leaf = leaf
         return leaf
 
-    def select(self, pos, h=None):
+    def select(self, pos, h=None, send=None):
         """Decide the ghosts to send (particles within the reach of another rank's boxes; with h,
         within max(reach, h_j), the symmetric criterion r < max(h_i, h_j)); call it right after
-        ``describe`` on the same positions."""
+        ``describe`` on the same positions. send: mask of the particles that may go (default all)."""
         comm = self.comm
         periodic = self.box is not None
         L = self.box if periodic else np.ones(3)
@@ -153,6 +153,8 @@ class Ghosts:
         leaf = self.my_leaf  # select follows describe on the same positions
         mark = _select(np.ascontiguousarray(pos), hh, h is not None, leaf, len(self.domain.top_key), boxes, owners,
                        periodic, L, comm.size, comm.rank)
+        if send is not None:
+            mark[~np.asarray(send, dtype=np.bool_)] = False
         dest_rows, dest_rank = np.nonzero(mark)  # row-major: particle by particle
         by_rank = np.argsort(dest_rank, kind="stable")
         self.order = dest_rows[by_rank]

@@ -206,8 +206,8 @@ def test_periodic_sph_run_on_two_ranks_equals_one_rank(tmp_path):
 
 def test_on_the_fly_fof_on_two_ranks_equals_one_rank(tmp_path):
     # clumps (one across the box corner, so across domains) in a background, ballistic, FOF with
-    # every snapshot: the 2-rank catalogues (the finder runs on rank 0 over the gathered
-    # particles) equal the 1-rank ones, dataset by dataset
+    # every snapshot: the 2-rank catalogues (the distributed finder, gadgetpy.parallel.fof)
+    # equal the 1-rank ones (the serial finder), dataset by dataset
     from testutils import write_hdf5_ics_independently, write_params
 
     rng = np.random.default_rng(5)
