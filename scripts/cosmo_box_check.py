@@ -58,14 +58,14 @@ def power_growth(ic_path, end_path, omega_b=None, sigma8=0.8, ns=0.96):
         _, plin_shells, n_theory = bin_modes(lin(np.where(kgrid > 0, kgrid, 1.0)), box, ngrid)
         assert np.array_equal(n_theory, nmodes)
         out[label] = dict(k=k / s, p=pk * s**3, n=nmodes, plin=plin_shells * cosmo["growth"] ** 2, a=cosmo["a"],
-                          npart=len(pos), box=box * s)
+                          npart=len(pos), box=box * s, lin=lin, growth=cosmo["growth"])
     e, i = out["end"], out["ic"]
     m = min(len(e["k"]), len(i["k"]))
     r_end = e["p"][:m] / e["plin"][:m]
     r_ic = i["p"][:m] / i["plin"][:m]
     return dict(k=e["k"][:m], n=e["n"][:m], p=e["p"][:m], plin=e["plin"][:m], r_end=r_end, r_ic=r_ic,
                 g=r_end / r_ic, a_end=e["a"], a_ic=i["a"], npart=e["npart"], box=e["box"], p_ic=i["p"][:m],
-                plin_ic=i["plin"][:m])
+                plin_ic=i["plin"][:m], lin=e["lin"], growth_end=e["growth"])
 
 
 def paired_mean(pa, pb):
@@ -150,6 +150,7 @@ def main(argv=None):
               f"{pg['r_end'][j]:7.3f} {math.sqrt(2.0 / pg['n'][j]):9.3f} {pg['r_ic'][j]:7.3f} {pg['g'][j]:12.4f}")
     worst = np.abs(pg["g"][: args.bins] - 1.0).max()
     print(f"# first {args.bins} shells: max |G - 1| = {worst:.4f} ({'within' if worst < 0.05 else 'NOT within'} 5%)")
+    pb = pair = None
     if args.pair:
         pb = power_growth(args.pair[0], args.pair[1], args.transfer_omega_baryon, args.sigma8, args.ns)
         pair = paired_mean(pg, pb)
@@ -163,16 +164,29 @@ def main(argv=None):
         worst = np.abs(pair["r_end"][: args.bins] - 1.0).max()
         print(f"# paired: first {args.bins} shells max |R_end - 1| = {worst:.4f} "
               f"({'within' if worst < 0.05 else 'NOT within'} 5%)")
-    mfr = mass_function(args.end, args.transfer_omega_baryon, args.sigma8, args.ns, min_len=args.min_len)
-    print(f"# FOF b = 0.2, >= {args.min_len} particles (particle mass {mfr['mp']:.3e} Msun/h): {mfr['ngroups']} "
-          f"groups at z = {mfr['z']:.3g}; sigma_box {mfr['sigma_box']:.3f}")
-    print(f"# {'M[Msun/h]':>10} {'N':>5} {'N_ST99':>8} {'N_J01':>8} {'scatter':>8} {'pull':>6} {'bias':>5}")
-    for j in range(len(mfr["counts"])):
-        print(f"  {mfr['centres'][j]:10.3e} {mfr['counts'][j]:5d} {mfr['n_st'][j]:8.2f} {mfr['n_j'][j]:8.2f} "
-              f"{mfr['scatter'][j]:8.2f} {mfr['pull'][j]:6.2f} {mfr['bias'][j]:5.2f}")
-    chi2 = float(np.sum(mfr["pull"] ** 2))
-    print(f"# chi^2 vs Sheth-Tormen = {chi2:.2f} for {len(mfr['counts'])} bins; total N = {mfr['counts'].sum()} "
-          f"(ST {mfr['n_st'].sum():.1f}, Jenkins {mfr['n_j'].sum():.1f})")
+        # what the box's own modes should give beyond linear theory (analysis/oneloop.py)
+        from gadgetpy.analysis.oneloop import one_loop_ratio
+
+        lattice = int(round(pg["npart"] ** (1.0 / 3.0)))
+        ol = one_loop_ratio(pg["lin"], pg["box"], lattice, shells=args.bins, growth=pg["growth_end"])
+        print(f"# one-loop SPT over this box's modes ({lattice}^3 ICs), the pair's expected mean:")
+        print(f"# {'k[h/Mpc]':>9} {'R_1loop':>8} {'P22/P_L':>8} {'P13/P_L':>8} {'pair/1loop':>10}")
+        for j in range(args.bins):
+            print(f"# {pair['k'][j]:9.4f} {ol[j, 0]:8.4f} {ol[j, 1]:8.4f} {ol[j, 2]:8.4f} "
+                  f"{pair['r_end'][j] / ol[j, 0]:10.4f}")
+    mfrs = [mass_function(path, args.transfer_omega_baryon, args.sigma8, args.ns, min_len=args.min_len)
+            for path in [args.end] + ([args.pair[1]] if args.pair else [])]
+    for path, mfr in zip([args.end] + ([args.pair[1]] if args.pair else []), mfrs):
+        print(f"# {path}: FOF b = 0.2, >= {args.min_len} particles (particle mass {mfr['mp']:.3e} Msun/h): "
+              f"{mfr['ngroups']} groups at z = {mfr['z']:.3g}; sigma_box {mfr['sigma_box']:.3f}")
+        print(f"# {'M[Msun/h]':>10} {'N':>5} {'N_ST99':>8} {'N_J01':>8} {'scatter':>8} {'pull':>6} {'bias':>5}")
+        for j in range(len(mfr["counts"])):
+            print(f"  {mfr['centres'][j]:10.3e} {mfr['counts'][j]:5d} {mfr['n_st'][j]:8.2f} {mfr['n_j'][j]:8.2f} "
+                  f"{mfr['scatter'][j]:8.2f} {mfr['pull'][j]:6.2f} {mfr['bias'][j]:5.2f}")
+        chi2 = float(np.sum(mfr["pull"] ** 2))
+        print(f"# chi^2 vs Sheth-Tormen = {chi2:.2f} for {len(mfr['counts'])} bins; total N = "
+              f"{mfr['counts'].sum()} (ST {mfr['n_st'].sum():.1f}, Jenkins {mfr['n_j'].sum():.1f})")
+    mfr = mfrs[0]
     if args.plot_pk or args.plot_mf:
         import matplotlib
 
@@ -186,8 +200,14 @@ def main(argv=None):
         ax.loglog(pg["k"], pg["plin_ic"], "--", label="linear x D(a_ic)^2")
         ax.set_ylabel("P(k) [(Mpc/h)^3]")
         ax.legend(fontsize=8)
-        bx.semilogx(pg["k"], pg["r_end"], "o", ms=3, label="P / P_lin D^2 (end)")
-        bx.semilogx(pg["k"], pg["g"], "s", ms=3, label="G = R_end / R_ic")
+        if pair is None:
+            bx.semilogx(pg["k"], pg["r_end"], "o", ms=3, label="P / P_lin D^2 (end)")
+            bx.semilogx(pg["k"], pg["g"], "s", ms=3, label="G = R_end / R_ic")
+        else:
+            ax.loglog(pb["k"], pb["p"], "^", ms=3, label=f"partner (inverted phases), a = {pb['a_end']:.3g}")
+            bx.semilogx(pg["k"], pg["r_end"], "o", ms=3, mfc="none", label="P / P_lin D^2, run A")
+            bx.semilogx(pb["k"], pb["r_end"], "^", ms=3, mfc="none", label="run B (inverted phases)")
+            bx.semilogx(pair["k"], pair["r_end"], "D", ms=4, c="k", label="pair mean")
         bx.axhspan(0.95, 1.05, color="0.9")
         bx.axhline(1.0, c="k", lw=0.5)
         bx.set_ylim(0.5, 2.0)
@@ -199,11 +219,14 @@ def main(argv=None):
         from gadgetpy.analysis import massfunction as mf
 
         fig, ax = plt.subplots(figsize=(6, 4.5))
-        ok = mfr["counts"] > 0
-        vol_dlnm = mfr["volume"] * mfr["dlnm"]
-        ax.errorbar(mfr["centres"][ok], mfr["dn"][ok], yerr=(mfr["scatter"] / vol_dlnm)[ok], fmt="o", ms=4,
-                    label="FOF b = 0.2 (Poisson + sample scatter)")
-        grid = np.geomspace(mfr["edges"][0], mfr["edges"][-1], 50)
+        for j, (run, marker) in enumerate(zip(mfrs, "o^")):
+            ok = run["counts"] > 0
+            vol_dlnm = run["volume"] * run["dlnm"]
+            shift = 1.0 + 0.03 * j  # partner's points set off a little in M
+            label = "FOF b = 0.2 (Poisson + sample scatter)" + (", run A" if j == 0 and len(mfrs) > 1 else "")
+            ax.errorbar(run["centres"][ok] * shift, run["dn"][ok], yerr=(run["scatter"] / vol_dlnm)[ok],
+                        fmt=marker, ms=4, label=label if j == 0 else "run B (inverted phases)")
+        grid = np.geomspace(min(run["edges"][0] for run in mfrs), max(run["edges"][-1] for run in mfrs), 50)
         c = mfr["cosmo"]
         for fit, label in (("sheth-tormen99", "Sheth & Tormen 1999"), ("jenkins01", "Jenkins et al. 2001")):
             ax.loglog(grid, mf.dn_dlnm(mfr["power"], grid, c["omega0"], c["growth"], fit=fit), label=label)
