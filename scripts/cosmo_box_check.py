@@ -178,7 +178,7 @@ def main(argv=None):
             for path in [args.end] + ([args.pair[1]] if args.pair else [])]
     for path, mfr in zip([args.end] + ([args.pair[1]] if args.pair else []), mfrs):
         print(f"# {path}: FOF b = 0.2, >= {args.min_len} particles (particle mass {mfr['mp']:.3e} Msun/h): "
-              f"{mfr['ngroups']} groups at z = {mfr['z']:.3g}; sigma_box {mfr['sigma_box']:.3f}")
+              f"{mfr['ngroups']} groups at z = {mfr['z']:.3f}; sigma_box {mfr['sigma_box']:.3f}")
         print(f"# {'M[Msun/h]':>10} {'N':>5} {'N_ST99':>8} {'N_J01':>8} {'scatter':>8} {'pull':>6} {'bias':>5}")
         for j in range(len(mfr["counts"])):
             print(f"  {mfr['centres'][j]:10.3e} {mfr['counts'][j]:5d} {mfr['n_st'][j]:8.2f} {mfr['n_j'][j]:8.2f} "

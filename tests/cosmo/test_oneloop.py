@@ -15,6 +15,7 @@ Checked against what does not come from the same sums:
 """
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 from gadgetpy.analysis import oneloop
 
@@ -80,5 +81,5 @@ def test_p22_box_sum_matches_the_continuous_integral():
     cos = (k * mu - qq) / kq  # angle between q and k - q
     f2 = 5 / 7 + 0.5 * cos * (qq / kq + kq / qq) + 2 / 7 * cos**2
     inner = np.sum(w[None, :] * f2**2 * power(qq) * power(kq), axis=1)
-    continuous = np.trapezoid(q * q * inner, q) / (2 * np.pi**2)
+    continuous = trapezoid(q * q * inner, q) / (2 * np.pi**2)
     assert p22 == pytest.approx(continuous, rel=0.01)
