@@ -91,7 +91,9 @@ def mass_function(end_path, omega_b=None, sigma8=0.8, ns=0.96, b=0.2, min_len=20
     masses = np.asarray(cat["GroupMass"], dtype=np.float64) * cosmo["msunh_per_mass"]
     box = float(data.header["BoxSize"]) * cosmo["mpch_per_length"]
     volume = box**3
-    lo = math.log10(min_len * mp)
+    # half a particle below min_len: a group of exactly min_len members sums to min_len m_p only up
+    # to rounding (19.99999999999999 m_p), and 10^log10(20 m_p) lands above it: such groups were lost
+    lo = math.log10((min_len - 0.5) * mp)
     hi = math.log10(masses.max()) + 1e-9 if len(masses) else lo + 1.0
     nb = max(1, int(math.ceil((hi - lo) * per_decade)))
     edges = 10.0 ** (lo + np.arange(nb + 1) / per_decade)

@@ -67,8 +67,10 @@ def main(argv=None):
     print(f"# {args.file}: z = {1.0 / cosmo['a'] - 1.0:.4g}, {len(m_h)} groups, box volume {volume:.6g} (Mpc/h)^3")
     if len(m_h) == 0:
         return 0
-    lo = math.log10(m_h.min()) if particle_mass is None else math.log10(
-        args.min_len * particle_mass * cosmo["msunh_per_mass"])
+    # lower edge half a particle below the smallest group: a group of exactly min_len members sums
+    # to min_len m_p only up to rounding, and 10^log10(x) can land above x (such groups were lost)
+    lo = math.log10(m_h.min()) - 1e-9 if particle_mass is None else math.log10(
+        (args.min_len - 0.5) * particle_mass * cosmo["msunh_per_mass"])
     hi = math.log10(m_h.max()) + 1e-9
     nbins = max(1, int(math.ceil((hi - lo) * args.per_decade)))
     edges = 10.0 ** np.linspace(lo, lo + nbins / args.per_decade, nbins + 1)

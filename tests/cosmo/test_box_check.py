@@ -50,3 +50,27 @@ def test_growth_ratio_is_one_for_linearly_scaled_displacements(tmp_path):
     print("G", pg["g"][first], "R_end", pg["r_end"][first], "bound", 4 * delta_rms)
     assert np.all(np.abs(pg["g"][first] - 1.0) < 4 * delta_rms)
     assert np.any(np.abs(pg["r_end"][first] - 1.0) > 0.1)  # the cosmic variance G removes
+
+
+def test_mass_function_counts_every_group_down_to_min_len(tmp_path):
+    """Groups of exactly min_len members sum to min_len m_p only up to rounding; the first bin's
+    lower edge must not fall above them (it did: 19 of 206 groups of a 48^3 box were lost)."""
+    data = cosmo_box.make(_args("--n", "16", "--box", "50000", "--redshift", "0.001", "--seed", "3", "--lpt", "1",
+                                "--sigma8", "0.01"))
+    ptype = data.types()[0]
+    # the particle mass of the 48^3, 200 Mpc/h box where groups of 20 were lost (1e10 Msun/h)
+    data.header["MassTable"][ptype] = 602.1595402502594
+    pos = data.particles[ptype]["Coordinates"]
+    rng = np.random.default_rng(5)
+    spacing = 50000.0 / 16
+    start = 0
+    sizes = [20] * 12 + [21, 23, 30, 45, 80]
+    for j, size in enumerate(sizes):  # clumps of 0.01 spacing around well separated centres
+        centre = (np.array([j % 4, (j // 4) % 4, j // 16]) + 0.37) * 4 * spacing
+        pos[start:start + size] = centre + rng.normal(scale=0.01 * spacing, size=(size, 3))
+        start += size
+    path = tmp_path / "clumps.hdf5"
+    formats.write_file(data, path)
+    mfr = cosmo_box_check.mass_function(str(path), omega_b=0.045, sigma8=0.01, min_len=20)
+    assert mfr["ngroups"] == len(sizes)
+    assert mfr["counts"].sum() == len(sizes)
