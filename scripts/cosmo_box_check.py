@@ -18,7 +18,8 @@
    P(k). Expected scatter of the counts N_i about the fit: Poisson, sqrt(N_fit), plus sample
    variance b(M) sigma_box N_fit (Hu & Kravtsov 2003), b the Sheth, Mo & Tormen 2001 bias and
    sigma_box the linear rms density in a sphere of the box volume (an upper estimate: a periodic
-   box has no k < 2 pi / L modes). Printed: per-bin pulls (N - N_fit) / scatter and chi^2.
+   box has no k < 2 pi / L modes). Printed: per-bin pulls (N - N_fit) / scatter and chi^2 against
+   both fits.
 """
 import argparse
 import math
@@ -122,7 +123,8 @@ def mass_function(end_path, omega_b=None, sigma8=0.8, ns=0.96, b=0.2, min_len=20
     scatter = np.sqrt(n_st + (bias * sigma_box * n_st) ** 2)
     return dict(centres=centres, edges=edges, counts=counts, dn=dn, err=err, n_st=n_st, n_j=n_j, dlnm=dlnm,
                 volume=volume, sigma=sigma, bias=bias, sigma_box=sigma_box, scatter=scatter,
-                pull=(counts - n_st) / scatter, z=1.0 / cosmo["a"] - 1.0, ngroups=len(masses), mp=mp,
+                pull=(counts - n_st) / scatter, pull_j=(counts - n_j) / np.sqrt(n_j + (bias * sigma_box * n_j) ** 2),
+                z=1.0 / cosmo["a"] - 1.0, ngroups=len(masses), mp=mp,
                 power=power, cosmo=cosmo)
 
 
@@ -185,8 +187,9 @@ def main(argv=None):
         for j in range(len(mfr["counts"])):
             print(f"  {mfr['centres'][j]:10.3e} {mfr['counts'][j]:5d} {mfr['n_st'][j]:8.2f} {mfr['n_j'][j]:8.2f} "
                   f"{mfr['scatter'][j]:8.2f} {mfr['pull'][j]:6.2f} {mfr['bias'][j]:5.2f}")
-        chi2 = float(np.sum(mfr["pull"] ** 2))
-        print(f"# chi^2 vs Sheth-Tormen = {chi2:.2f} for {len(mfr['counts'])} bins; total N = "
+        chi2, chi2_j = float(np.sum(mfr["pull"] ** 2)), float(np.sum(mfr["pull_j"] ** 2))
+        print(f"# chi^2 vs Sheth-Tormen = {chi2:.2f}, vs Jenkins (a fit to FOF b = 0.2 masses) = {chi2_j:.2f} "
+              f"for {len(mfr['counts'])} bins; total N = "
               f"{mfr['counts'].sum()} (ST {mfr['n_st'].sum():.1f}, Jenkins {mfr['n_j'].sum():.1f})")
     mfr = mfrs[0]
     if args.plot_pk or args.plot_mf:
