@@ -1,15 +1,16 @@
-# Dark-matter-only LambdaCDM box for the large-scale growth check: 32^3 particles in 200 Mpc/h,
+# Dark-matter-only LambdaCDM box for the large-scale growth check: 48^3 particles in 200 Mpc/h,
 # 2LPT ICs at z = 49, run to z = 0; the same cosmology, P(k), seed and fixed amplitudes as
 # params/cosmo_dm_box.yml, in a box whose fundamental modes (k_f = 0.031 h/Mpc) are linear at
-# z = 0 (one-loop SPT over the box's modes: -1.6% in the first two shells). Its partner with
-# inverted phases is params/cosmo_dm_box_l200_inverted.yml. Cost: 1247 steps (1647 s wall with
-# 4 runs sharing the 2-core machine; docs/cosmology.md).
-# Check (docs/cosmology.md, session 4):
+# z = 0 (one-loop SPT over the box's modes: -1.6% and -1.8% in the first two shells). Its partner
+# with inverted phases is params/cosmo_dm_box_l200_inverted.yml. Cost: 1567 steps, 2584 s wall
+# with two runs sharing the 2-core machine (docs/cosmology.md, session 4).
+# Check: the pair's mean P(k) within 5% of linear theory in the first 3 shells (measured -1.0%,
+# -2.9%, -0.3%), the FOF mass function against Jenkins et al. 2001:
 #   python scripts/cosmo_box_check.py output_cosmo_dm_l200/snapshot_000.hdf5 output_cosmo_dm_l200/snapshot_018.hdf5 \
 #          --pair output_cosmo_dm_l200_inverted/snapshot_000.hdf5 output_cosmo_dm_l200_inverted/snapshot_018.hdf5 \
 #          --transfer-omega-baryon 0.045 --bins 3
 InitCondFile: cosmo_dm_l200_ics.hdf5
-InitCondGenerator: "cosmo-box --n 32 --box 200000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2 --fixed-amplitude"
+InitCondGenerator: "cosmo-box --n 48 --box 200000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2 --fixed-amplitude"
 OutputDir: output_cosmo_dm_l200
 SnapshotFileBase: snapshot
 ICFormat: 3
@@ -34,6 +35,6 @@ TypeOfOpeningCriterion: 1
 ErrTolForceAcc: 0.005
 ErrTolTheta: 0.5
 SofteningClassOfPartType1: 1
-SofteningComovingClass1: 156.0     # 1/40 of the mean spacing 6250 kpc/h
-SofteningMaxPhysClass1: 78.0
-PMGRID: 64                         # 2 N^(1/3), as in cosmo_dm_box.yml
+SofteningComovingClass1: 104.0     # 1/40 of the mean spacing 4167 kpc/h
+SofteningMaxPhysClass1: 52.0
+PMGRID: 96                         # 2 N^(1/3), as in cosmo_dm_box.yml

@@ -1,7 +1,7 @@
 # The partner of params/cosmo_dm_box_l200.yml in a paired-and-fixed set: the same seed and fixed
 # amplitudes, every phase shifted by pi (--invert-phases). Run both; see cosmo_dm_box_l200.yml.
 InitCondFile: cosmo_dm_l200_ics_inverted.hdf5
-InitCondGenerator: "cosmo-box --n 32 --box 200000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2 --fixed-amplitude --invert-phases"
+InitCondGenerator: "cosmo-box --n 48 --box 200000 --redshift 49 --seed 1 --omega0 0.3 --omega-lambda 0.7 --transfer-omega-baryon 0.045 --hubble-param 0.7 --sigma8 0.8 --ns 0.96 --lpt 2 --fixed-amplitude --invert-phases"
 OutputDir: output_cosmo_dm_l200_inverted
 SnapshotFileBase: snapshot
 ICFormat: 3
@@ -26,6 +26,6 @@ TypeOfOpeningCriterion: 1
 ErrTolForceAcc: 0.005
 ErrTolTheta: 0.5
 SofteningClassOfPartType1: 1
-SofteningComovingClass1: 156.0     # 1/40 of the mean spacing 6250 kpc/h
-SofteningMaxPhysClass1: 78.0
-PMGRID: 64                         # 2 N^(1/3), as in cosmo_dm_box.yml
+SofteningComovingClass1: 104.0     # 1/40 of the mean spacing 4167 kpc/h
+SofteningMaxPhysClass1: 52.0
+PMGRID: 96                         # 2 N^(1/3), as in cosmo_dm_box.yml
