@@ -2,8 +2,8 @@
 # 2LPT ICs at z = 49, run to z = 0; the same cosmology, P(k), seed and fixed amplitudes as
 # params/cosmo_dm_box.yml, in a box whose fundamental modes (k_f = 0.031 h/Mpc) are linear at
 # z = 0 (one-loop SPT over the box's modes: -1.6% and -1.8% in the first two shells). Its partner
-# with inverted phases is params/cosmo_dm_box_l200_inverted.yml. Cost: 1567 steps, 2584 s wall
-# with two runs sharing the 2-core machine (docs/cosmology.md, session 4).
+# with inverted phases is params/cosmo_dm_box_l200_inverted.yml. Cost: 1567 steps, ~28 min of
+# one core (docs/cosmology.md, session 4).
 # Check: the pair's mean P(k) within 5% of linear theory in the first 3 shells (measured -1.0%,
 # -2.9%, -0.3%), the FOF mass function against Jenkins et al. 2001:
 #   python scripts/cosmo_box_check.py output_cosmo_dm_l200/snapshot_000.hdf5 output_cosmo_dm_l200/snapshot_018.hdf5 \
