@@ -59,7 +59,7 @@ def _f2(q1, q2):
     return 5.0 / 7.0 + 0.5 * mu * (n1 / n2 + n2 / n1) + 2.0 / 7.0 * mu * mu
 
 
-def _box_modes(box, n):
+def _box_modes(n):
     """Integer wave vectors of the modes the ICs populate (full cube, not the rfft half)."""
     m = np.fft.fftfreq(n, 1.0 / n).astype(np.int64)
     keep = np.abs(m) < n // 2
@@ -73,7 +73,7 @@ def one_loop_terms(power, box, n, kvec, growth=1.0):
     (power: P_L(k) at z = 0 in the box's units; growth: D(a), P_L scales as D^2)."""
     kf = 2.0 * np.pi / box
     volume = box**3
-    modes = _box_modes(box, n)
+    modes = _box_modes(n)
     qv = modes * kf
     q = np.sqrt(np.sum(qv * qv, axis=1))
     pq = power(q) * growth**2
@@ -97,7 +97,7 @@ def one_loop_terms(power, box, n, kvec, growth=1.0):
 def one_loop_ratio(power, box, n, shells=3, growth=1.0):
     """Per shell of width 2 pi / box (the shells of ``analysis.power.bin_modes``), the mode-averaged
     (P_L + P22 + P13) / P_L and the two terms' shares: arrays (shells, 3) of ratio, P22/P_L, P13/P_L."""
-    modes = _box_modes(box, n)
+    modes = _box_modes(n)
     kmag = np.sqrt(np.sum(modes * modes, axis=1))
     shell = np.rint(kmag).astype(np.int64)  # bin_modes centres shells on integer multiples of k_f
     rows = []

@@ -53,7 +53,7 @@ def test_p13_limits_fix_the_normalisation(regime):
     else:
         kvec, power, limit, bound = np.array([[24, 0, 0]]), _band_power(0.5 * kf, 1.5 * kf, 24 * kf), 1.0, 0.006
     pl, _, p13 = oneloop.one_loop_terms(power, box, n, kvec)[0]
-    modes = oneloop._box_modes(box, n) * kf
+    modes = oneloop._box_modes(n) * kf
     q = np.sqrt(np.sum(modes * modes, axis=1))
     sigma2 = np.sum(power(q) / q**2) / (3 * box**3)
     k = np.linalg.norm(kvec[0]) * kf
