@@ -28,6 +28,11 @@ SCENES = {
                   "Zel'dovich or 2LPT displacements (dark matter, optionally gas)"),
     "zeldovich": ("gadgetpy.ic.zeldovich", "Zel'dovich pancake: one plane sine wave in an Einstein-de Sitter box "
                   "(analytic solution until the caustic)"),
+    "disc-galaxy": ("gadgetpy.ic.disc_galaxy", "isolated disc galaxy in equilibrium (MakeDisk: Springel, Di Matteo & "
+                    "Hernquist 2005): Hernquist halo, exponential stellar and gas discs, Hernquist bulge (kpc, 1e10 "
+                    "Msun, km/s)"),
+    "galaxy-collision": ("gadgetpy.ic.galaxy_collision", "two disc galaxies on a parabolic orbit, each with a seed "
+                         "black hole (type 5) at its centre"),
 }
 
 
