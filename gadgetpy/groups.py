@@ -9,7 +9,9 @@ in the scale factor in comoving runs) at the start of a step, before the forces,
 sub-grid modules (black-hole seeding in the most massive groups) find the group numbers current
 on every rank, and the catalogue (``sim.groups.catalogue``) on rank 0 (None on the others under
 MPI: the distributed finder gathers the group rows there only). On several ranks the distributed finder
-(gadgetpy.parallel.fof) gives the one-rank catalogue's bits.
+(gadgetpy.parallel.fof) gives the one-rank catalogue's bits, in a cubic periodic box or with open
+boundaries (the linking length then from the bounding box of the linking particles, as `gadgetpy
+fof` on a snapshot with BoxSize 0).
 """
 import numpy as np
 
@@ -29,9 +31,9 @@ class GroupFinder:
         self.searches = 0
         if self.on:
             box = sim.boxsize
-            if box is None or not np.all(box == box[0]):
-                raise ParameterError(f"{sim.source}: FOF needs a periodic cubic box (PERIODIC, BoxSize, no "
-                                     "LONG_*_BITS)")
+            if box is not None and not np.all(box == box[0]):
+                raise ParameterError(f"{sim.source}: FOF needs a cubic periodic box (no LONG_*_BITS) or open "
+                                     "boundaries")
             mask = p["FOF_PRIMARY_LINK_TYPES"]
             self.types = tuple(t for t in range(6) if mask >> t & 1)
             self.b, self.min_len = p["FOF_LINKLENGTH"], p["FOF_GROUP_MIN_LEN"]
@@ -65,8 +67,9 @@ class GroupFinder:
         if sim.comm.size > 1:
             from gadgetpy.parallel.fof import distributed_groups
 
+            box = None if sim.boxsize is None else float(sim.boxsize[0])
             catalogue, group_nr = distributed_groups(sim.comm, sim.domain, p.pos, p.vel, p.mass, p.ids, p.ptype,
-                                                     float(sim.boxsize[0]), b=self.b, min_len=self.min_len,
+                                                     box, b=self.b, min_len=self.min_len,
                                                      types=self.types, time=sim.time.t, comoving=sim.comoving)
         else:
             from gadgetpy.analysis.fof import group_catalogue

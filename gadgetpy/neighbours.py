@@ -22,12 +22,22 @@ results have the same bits on any number of ranks.
 
 Across ranks the ghost layer comes from ``gadgetpy.parallel.ghosts``: each rank describes the box
 of its targets per top leaf and the largest radius, every rank sends the sources within that
-reach (nearest periodic image), with their owner rank and local index. The search itself is a
-k-d tree over own sources and ghosts (scipy's cKDTree, periodic boxes and stretched ones too; its
-sparse distance matrix gives the candidate pairs as arrays).
+reach (nearest periodic image), with their owner rank and local index. The search itself runs on
+the code's one cell grid (``gadgetpy.sph.neighbours``: ``Grid`` over own sources and ghosts, cells
+of about the median radius, windowed to the part of a periodic box the rank's points occupy;
+``candidate_pairs`` gathers each target cell's candidates once and tests each target against
+its own radius, periodic and stretched boxes too). The pairs' separations and distances are then
+computed from the original positions (nearest image) and the exact test r < radius applied to
+them, and the pairs sorted by target, then source ID: the result does not depend on the grid.
 """
 import numpy as np
-from scipy.spatial import cKDTree
+
+from gadgetpy.sph.neighbours import Grid, candidate_pairs
+
+# candidates are taken within radius (1 + RADIUS_PAD) + ABS_PAD x the box (or extent): more than the
+# rounding of the grid's shifted coordinates; the exact test follows on the original positions
+RADIUS_PAD = 1e-9
+ABS_PAD = 1e-12
 
 
 class Neighbours:
@@ -171,18 +181,16 @@ class NeighbourService:
         box = None if sim.boxsize is None else np.broadcast_to(np.asarray(sim.boxsize, dtype=np.float64), (3,))
         pos_t = p.pos[targets]
         if len(targets) and len(pos_s):
-            # candidate pairs within the largest radius (with a margin above rounding), as arrays
-            # (no Python loop over pairs); the exact test r < radius follows on our own distances
-            kw = {} if box is None else {"boxsize": box}
-            pairs = cKDTree(pos_t, **kw).sparse_distance_matrix(cKDTree(pos_s, **kw), float(radius.max()) * (1 + 1e-9),
-                                                                output_type="ndarray")
-            pair_target = pairs["i"].astype(np.int64)
-            flat = pairs["j"].astype(np.int64)
+            pair_target, flat = _candidates(pos_t, radius, pos_s, box)
         else:
             pair_target = np.zeros(0, dtype=np.int64)
             flat = np.zeros(0, dtype=np.int64)
         order = np.lexsort((ids_s[flat], pair_target))  # per target, by source ID
         flat, pair_target = flat[order], pair_target[order]
+        if len(flat) > 1:  # several periodic images of one source (a radius over half the box): one pair
+            first = np.ones(len(flat), dtype=np.bool_)
+            first[1:] = (flat[1:] != flat[:-1]) | (pair_target[1:] != pair_target[:-1])
+            flat, pair_target = flat[first], pair_target[first]
         dx = pos_s[flat] - pos_t[pair_target]
         if box is not None:
             dx -= box * np.rint(dx / box)
@@ -215,6 +223,25 @@ class NeighbourService:
             order = np.lexsort((keys, index))
             np.add.at(out, index[order], rows[order])
         return out
+
+
+def _candidates(pos_t, radius, pos_s, box):
+    """(target, source) candidate pairs: every source within radius of its target, and a few
+    more within the rounding margin (see RADIUS_PAD)."""
+    positive = radius[radius > 0]
+    if len(positive) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    cell = float(np.median(positive))
+    if box is None:
+        lo = np.minimum(pos_t.min(axis=0), pos_s.min(axis=0))
+        hi = np.maximum(pos_t.max(axis=0), pos_s.max(axis=0))
+        scale = float(np.max(hi - lo))
+        pad = radius * (1.0 + RADIUS_PAD) + ABS_PAD * scale
+        grid = Grid(pos_s, None, cell, bounds=(lo, hi))
+    else:
+        pad = radius * (1.0 + RADIUS_PAD) + ABS_PAD * float(np.max(box))
+        grid = Grid(pos_s, box, cell, window=float(pad.max()), window_of=pos_t)
+    return candidate_pairs(grid, pos_t, np.where(radius > 0, pad, 0.0))
 
 
 def _field(name):

@@ -17,8 +17,9 @@ further out; a secondary particle farther than that from every primary one is le
 here). Groups with fewer than
 min_len members in all (GADGET-4's FOF_GROUP_MIN_LEN, default 32) are dropped.
 
-The search is grid-based: cells at least one linking length wide, the 27 neighbouring cells of
-each, union-find with path halving; O(N) for a near-uniform distribution. Deterministic: groups
+The search runs on the code's one cell grid (``gadgetpy.sph.neighbours.Grid``: cells at least one
+linking length wide, each cell's candidates gathered once from the cells within reach), union-find
+with path halving; O(N) for a near-uniform distribution. Deterministic: groups
 are numbered by length, longest first, ties by the smallest member ID (GADGET-4's order); the
 catalogue lists each group's member IDs in increasing order. Nothing depends on the order the
 particles come in: a group's sums run over its members in increasing ID, so that the
@@ -46,9 +47,9 @@ import numpy as np
 
 from gadgetpy.errors import UserError
 from gadgetpy.io.atomic import AtomicFiles
+from gadgetpy.sph.neighbours import Grid, alloc_buffers, gather_within
 
 NTYPES = 6
-MAX_CELLS_PER_SIDE = 256
 
 
 # ------------------------------------------------------------------------- numba kernels
@@ -60,111 +61,83 @@ def _find(parent, i):
     return i
 
 
-@numba.njit(cache=True)
-def _cell_of(x, box, ncell):
-    c = int(math.floor(x / box * ncell))
-    if c < 0:
-        c += ncell * (1 + (-c) // ncell)
-    return c % ncell
-
-
-@numba.njit(cache=True)
-def _cell_coords(pos, box, ncell):
-    out = np.empty((pos.shape[0], 3), dtype=np.int64)
-    for p in range(pos.shape[0]):
-        for k in range(3):
-            out[p, k] = _cell_of(pos[p, k], box, ncell)
-    return out
-
-
-@numba.njit(cache=True)
-def _periodic_d2(a, b, box):
+@numba.njit(cache=True, inline="always")
+def _periodic_d2(spos, i, q, box):
+    """Squared nearest-image distance of point i and q (the same bits either way round: IEEE
+    negation is exact)."""
     d2 = 0.0
     for k in range(3):
-        dx = a[k] - b[k]
+        dx = spos[i, k] - q[k]
         dx -= box * np.rint(dx / box)
         d2 += dx * dx
     return d2
 
 
 @numba.njit(cache=True)
-def _neighbour_offsets(ncell):
-    """Distinct neighbour-cell offsets (-1, 0, 1 per axis; only 0 when one cell spans the box)."""
-    span = 1 if ncell >= 3 else 0
-    n = (2 * span + 1) ** 3
-    out = np.empty((n, 3), dtype=np.int64)
-    m = 0
-    for a in range(-span, span + 1):
-        for b in range(-span, span + 1):
-            for c in range(-span, span + 1):
-                out[m, 0], out[m, 1], out[m, 2] = a, b, c
-                m += 1
-    return out
-
-
-@numba.njit(cache=True)
-def _link(spos, box, ll, ncell, width, start):
-    """Union-find over the particles spos (sorted by cell; window cell c holds start[c]:start[c+1],
-    see CellGrid). Returns the root (smallest sorted index of its set) of every particle."""
-    n = spos.shape[0]
+def _link(nc, cs, gbox, periodic, start, x, y, z, spos, box, lim, ll2):
+    """Union-find over the points of a grid (``sph.neighbours.Grid``: cells, grid coordinates
+    x, y, z in sorted order); spos: their positions (sorted order) in the periodic box ``box``,
+    on which the link test d^2 <= ll^2 (nearest image) is made; lim: the reach of the candidate
+    gather (ll and a margin over the rounding of the grid coordinates). Returns the root (the
+    smallest sorted index of its set) of every point."""
+    n = x.size
     parent = np.arange(n)
-    ll2 = ll * ll
-    offsets = _neighbour_offsets(ncell)
-    wx, wy, wz = width[0], width[1], width[2]
-    for cx in range(wx):
-        for cy in range(wy):
-            for cz in range(wz):
-                c = (cx * wy + cy) * wz + cz
-                if start[c] == start[c + 1]:
+    buffers = alloc_buffers(2048)
+    lim2 = lim * lim
+    for c in range(start.size - 1):
+        if start[c] == start[c + 1]:
+            continue
+        m, buffers = gather_within(c, lim, nc, cs, gbox, periodic, start, x, y, z, buffers)
+        bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+        for i in range(start[c], start[c + 1]):
+            xi = x[i]
+            yi = y[i]
+            zi = z[i]
+            for k in range(m):
+                j = bidx[k]
+                if j <= i:  # each pair once
                     continue
-                for o in range(offsets.shape[0]):
-                    nx = (cx + offsets[o, 0]) % ncell
-                    ny = (cy + offsets[o, 1]) % ncell
-                    nz = (cz + offsets[o, 2]) % ncell
-                    if nx >= wx or ny >= wy or nz >= wz:  # outside the window: no points there
-                        continue
-                    d = (nx * wy + ny) * wz + nz
-                    if d < c:  # each pair of cells once (and each cell with itself)
-                        continue
-                    for i in range(start[c], start[c + 1]):
-                        jlo = i + 1 if d == c else start[d]
-                        for j in range(jlo, start[d + 1]):
-                            if _periodic_d2(spos[i], spos[j], box) <= ll2:
-                                ri = _find(parent, i)
-                                rj = _find(parent, j)
-                                if ri != rj:
-                                    if ri < rj:
-                                        parent[rj] = ri
-                                    else:
-                                        parent[ri] = rj
+                dx = bx[k] - xi
+                dy = by[k] - yi
+                dz = bz[k] - zi
+                if dx * dx + dy * dy + dz * dz < lim2 and _periodic_d2(spos, j, spos[i], box) <= ll2:
+                    ri = _find(parent, i)
+                    rj = _find(parent, j)
+                    if ri != rj:
+                        if ri < rj:
+                            parent[rj] = ri
+                        else:
+                            parent[ri] = rj
     for i in range(n):
         parent[i] = _find(parent, i)
     return parent
 
 
 @numba.njit(cache=True)
-def _nearest(qpos, spos, sids, box, ll, ncell, lo, width, start):
-    """Index (into spos) of the nearest point within ll of each query point, -1 if none; ties
-    go to the smaller ID (sids: the IDs of spos), so that the choice does not depend on the
-    order of the points."""
+def _nearest(ucell, ustart, qorder, qx, qy, qz, qpos, nc, cs, gbox, periodic, start, x, y, z, spos, sids, box,
+             lim, ll2):
+    """Index (sorted) of the nearest point within ll of each query point (grid coordinates qx,
+    qy, qz; positions qpos), -1 if none; ties go to the smaller ID (sids: the IDs of spos), so
+    that the choice does not depend on the order of the points. The queries come grouped by
+    cell (``ucell``, their ``qorder`` ranges ``ustart``)."""
     out = np.full(qpos.shape[0], -1, dtype=np.int64)
-    ll2 = ll * ll
-    offsets = _neighbour_offsets(ncell)
-    wx, wy, wz = width[0], width[1], width[2]
-    for q in range(qpos.shape[0]):
-        cx = (_cell_of(qpos[q, 0], box, ncell) - lo[0]) % ncell
-        cy = (_cell_of(qpos[q, 1], box, ncell) - lo[1]) % ncell
-        cz = (_cell_of(qpos[q, 2], box, ncell) - lo[2]) % ncell
-        best = ll2
-        for o in range(offsets.shape[0]):
-            nx = (cx + offsets[o, 0]) % ncell
-            ny = (cy + offsets[o, 1]) % ncell
-            nz = (cz + offsets[o, 2]) % ncell
-            if nx >= wx or ny >= wy or nz >= wz:
-                continue
-            d = (nx * wy + ny) * wz + nz
-            for j in range(start[d], start[d + 1]):
-                d2 = _periodic_d2(qpos[q], spos[j], box)
+    buffers = alloc_buffers(2048)
+    lim2 = lim * lim
+    for u in range(ucell.size):
+        c = ucell[u]
+        m, buffers = gather_within(c, lim, nc, cs, gbox, periodic, start, x, y, z, buffers)
+        bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+        for v in range(ustart[u], ustart[u + 1]):
+            q = qorder[v]
+            best = ll2
+            for k in range(m):
+                dx = bx[k] - qx[q]
+                dy = by[k] - qy[q]
+                dz = bz[k] - qz[q]
+                if dx * dx + dy * dy + dz * dz >= lim2:
+                    continue
+                j = bidx[k]
+                d2 = _periodic_d2(spos, j, qpos[q], box)
                 if d2 < best or (d2 == best and (out[q] < 0 or sids[j] < sids[out[q]])):
                     best = d2
                     out[q] = j
@@ -172,69 +145,53 @@ def _nearest(qpos, spos, sids, box, ll, ncell, lo, width, start):
 
 
 # ------------------------------------------------------------------------------ python API
-def _window(coords, ncell):
-    """Per axis the cyclic range of cells (first cell lo, width cells) that holds all the cell
-    coordinates given: the whole axis less its longest run of empty cells."""
-    lo = np.zeros(3, dtype=np.int64)
-    width = np.full(3, ncell, dtype=np.int64)
-    for k in range(3):
-        used = np.flatnonzero(np.bincount(coords[:, k], minlength=ncell))
-        if len(used) in (0, ncell):
-            continue
-        empty_after = np.diff(np.append(used, used[0] + ncell)) - 1  # empty cells after each used one
-        j = int(np.argmax(empty_after))
-        lo[k] = used[(j + 1) % len(used)]
-        width[k] = ncell - empty_after[j]
-    return lo, width
-
-
 class CellGrid:
-    """Points sorted into cells at least ll wide, ncell a side over the periodic box.
+    """Points on the code's cell grid (``gadgetpy.sph.neighbours.Grid``) in the periodic box
+    ``box``, for links within ll: cells at least ll (and a rounding margin) wide, at most 8 per
+    point. With ``window_of`` (positions that include the points and the later queries, e.g.
+    one rank's), the grid covers only the part of the box they occupy (``Grid(window=...)``), so
+    that its memory follows the points of a domain rather than the box. ids: what ties of
+    ``nearest`` go by (default the input index). The link test is made on the positions given
+    (nearest image in the box), the same arithmetic whatever the grid."""
 
-    By default every cell of the box is stored (ncell from the number of points). With
-    ``window_of`` (positions that include the points and the later queries, e.g. one rank's),
-    only the cyclic range of cells per axis that holds them is, so that the grid's memory follows
-    the points of a domain rather than the box; ncell is then halved until the window has at most
-    8 cells per point. ids: what ties of ``nearest`` go by (default the input index)."""
-
-    def __init__(self, pos, box, ll, ids=None, ncell=None, window_of=None):
+    def __init__(self, pos, box, ll, ids=None, window_of=None):
         pos = np.ascontiguousarray(pos, dtype=np.float64)
-        n = len(pos)
-        by_size = int(box // ll) if ll > 0 else 1
-        if ncell is None:
-            by_count = max(1, int(round((2.0 * n) ** (1.0 / 3.0))))  # ~ half a point per cell on average
-            ncell = min(by_size, by_count, MAX_CELLS_PER_SIDE)
-        ncell = max(1, min(ncell, by_size))
-        while True:
-            if ncell < 3:
-                ncell = 1  # with fewer than 3 cells a side the 27 neighbours would repeat
-            coords = _cell_coords(pos, float(box), ncell)
-            lo, width = np.zeros(3, dtype=np.int64), np.full(3, ncell, dtype=np.int64)
-            if window_of is None:
-                break
-            lo, width = _window(_cell_coords(np.ascontiguousarray(window_of, dtype=np.float64), float(box), ncell),
-                                ncell)
-            if ncell == 1 or np.prod(width) <= 8 * len(window_of) + 64:
-                break
-            ncell //= 2
-        local = (coords - lo) % ncell
-        cells = (local[:, 0] * width[1] + local[:, 1]) * width[2] + local[:, 2]
-        self.order = np.argsort(cells, kind="stable")
+        self.box, self.ll = float(box), float(ll)
+        self.lim = self.ll * (1.0 + 1e-9) + 1e-12 * self.box  # candidates: ll and the grid's rounding
+        cube = np.full(3, self.box)
+        if window_of is None:
+            self.grid = Grid(pos, cube, self.lim * (1.0 + 1e-6))
+        else:
+            self.grid = Grid(pos, cube, self.lim * (1.0 + 1e-6), max_cells=8 * len(window_of) + 64, window=self.lim,
+                             window_of=window_of)
+        self.order = self.grid.order
         self.pos = np.ascontiguousarray(pos[self.order])
         self.ids = self.order if ids is None else np.ascontiguousarray(np.asarray(ids)[self.order])
-        self.start = np.zeros(int(np.prod(width)) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(cells, minlength=int(np.prod(width))), out=self.start[1:])
-        self.ncell, self.box, self.ll, self.lo, self.width = ncell, float(box), float(ll), lo, width
 
     def roots(self):
         """Union-find root (smallest sorted index of its set) of every point, in sorted order."""
-        return _link(self.pos, self.box, self.ll, self.ncell, self.width, self.start)
+        g = self.grid
+        return _link(g.nc, g.cs, g.box, g.periodic, g.cell_start, g.x, g.y, g.z, self.pos, self.box, self.lim,
+                     self.ll * self.ll)
 
     def nearest(self, qpos):
         """Index into the points (input order) of the nearest one within ll of each query
         point (ties: the smaller ID), -1 if none."""
-        found = _nearest(np.ascontiguousarray(qpos, dtype=np.float64), self.pos, self.ids, self.box, self.ll,
-                         self.ncell, self.lo, self.width, self.start)
+        g = self.grid
+        qpos = np.ascontiguousarray(qpos, dtype=np.float64).reshape(-1, 3)
+        if len(qpos) == 0 or len(self.order) == 0:
+            return np.full(len(qpos), -1, dtype=np.int64)
+        qloc = g.local(qpos)
+        if g.shift is None:
+            qloc = np.mod(qloc, g.box)
+        qcell = g.cell_of(qloc)
+        qorder = np.argsort(qcell, kind="stable")
+        ucell, ustart = np.unique(qcell[qorder], return_index=True)
+        ustart = np.append(ustart, len(qorder)).astype(np.int64)
+        found = _nearest(ucell.astype(np.int64), ustart, qorder.astype(np.int64), np.ascontiguousarray(qloc[:, 0]),
+                         np.ascontiguousarray(qloc[:, 1]), np.ascontiguousarray(qloc[:, 2]), qpos, g.nc, g.cs, g.box,
+                         g.periodic, g.cell_start, g.x, g.y, g.z, self.pos, self.ids, self.box, self.lim,
+                         self.ll * self.ll)
         return np.where(found >= 0, self.order[np.maximum(found, 0)], -1)
 
 
@@ -297,14 +254,15 @@ def _masses(data, ptype):
     return np.full(n, mt)
 
 
-def _open_box(pos, link_pos, b, n_link, linking_length):
+def open_box(extent, link_extent, b, n_link, linking_length=None):
     """Open boundaries (BoxSize 0): the linking length (b times the mean spacing of the linking
-    particles in their bounding box, unless given), the corner of the particles and a periodic
-    box twice their extent plus two linking lengths, in which no periodic image comes within a
-    linking length and no group spans half the box (so the periodic finder sees vacuum)."""
-    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    particles in their bounding box ``link_extent`` = (lo, hi), unless given), the corner of all
+    the particles' ``extent`` and a periodic box twice their extent plus two linking lengths, in
+    which no periodic image comes within a linking length and no group spans half the box (so
+    the periodic finder sees vacuum). The distributed finder calls it with the global extents."""
+    lo, hi = extent
     if linking_length is None:
-        volume = float(np.prod(link_pos.max(axis=0) - link_pos.min(axis=0)))
+        volume = float(np.prod(link_extent[1] - link_extent[0]))
         if not volume > 0:
             raise UserError("FOF: the linking particles span no volume (open boundaries); give the linking "
                             "length in code units (--linking-length-abs)")
@@ -315,7 +273,7 @@ def _open_box(pos, link_pos, b, n_link, linking_length):
 def group_catalogue(snapshot_data, b=0.2, min_len=32, types=(1,), linking_length=None):
     """FOF catalogue of a SnapshotData (see the module docstring): dict of arrays with GADGET-4's
     names, plus "IDs", "ParticleGroupNr", "LinkingLength" and "Nids". A snapshot with BoxSize 0
-    has open boundaries (see _open_box). linking_length: in code units, instead of b."""
+    has open boundaries (see open_box). linking_length: in code units, instead of b."""
     data = snapshot_data
     box = float(data.header["BoxSize"])
     present = data.types()
@@ -331,7 +289,9 @@ def group_catalogue(snapshot_data, b=0.2, min_len=32, types=(1,), linking_length
     if box > 0:
         ll = b * box / n_link ** (1.0 / 3.0) if linking_length is None else linking_length
     else:
-        ll, corner, box = _open_box(pos, pos[np.isin(ptype, link_types)], b, n_link, linking_length)
+        link_pos = pos[np.isin(ptype, link_types)]
+        ll, corner, box = open_box((pos.min(axis=0), pos.max(axis=0)), (link_pos.min(axis=0), link_pos.max(axis=0)), b,
+                                   n_link, linking_length)
         pos = pos - corner
     check_box(box, ll)
     vel = np.concatenate([np.asarray(data.particles[t]["Velocities"], dtype=np.float64) for t in present])

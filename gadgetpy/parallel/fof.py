@@ -49,7 +49,8 @@ file.
 """
 import numpy as np
 
-from gadgetpy.analysis.fof import NTYPES, check_box, CellGrid, assemble_catalogue, group_properties, velocity_factor
+from gadgetpy.analysis.fof import (NTYPES, CellGrid, assemble_catalogue, check_box, group_properties, open_box,
+                                   velocity_factor)
 from gadgetpy.errors import UserError
 from gadgetpy.parallel.ghosts import Ghosts
 
@@ -91,34 +92,49 @@ class _Route:
         return out
 
 
-def _linking_length(comm, ptype, box, b, types):
+def _linking_length(comm, pos, ptype, box, b, types):
+    """(linking length, linking types, their global count, corner, box): in a periodic box the
+    corner is 0; with open boundaries (box None) the corner and the box of the one-rank finder
+    (``analysis.fof.open_box``) from the global extents (exact: minima and maxima)."""
     npart = comm.sum(np.bincount(ptype, minlength=NTYPES).astype(np.int64))
     present = [t for t in range(NTYPES) if npart[t] > 0]
     link_types = [t for t in types if t in present]
     if not link_types:
         raise UserError(f"FOF: no particles of the linking type(s) {list(types)} (the snapshot has types {present})")
     n_link = int(sum(int(npart[t]) for t in link_types))
-    ll = b * box / n_link ** (1.0 / 3.0)
+    corner = np.zeros(3)
+    if box is not None:
+        ll = b * box / n_link ** (1.0 / 3.0)
+    else:
+        def extent(points):
+            lo = comm.min(points.min(axis=0) if len(points) else np.full(3, np.inf))
+            hi = comm.max(points.max(axis=0) if len(points) else np.full(3, -np.inf))
+            return lo, hi
+
+        ll, corner, box = open_box(extent(pos), extent(pos[np.isin(ptype, link_types)]), b, n_link)
     check_box(box, ll)
-    return ll, link_types, n_link
+    return ll, link_types, n_link, corner, box
 
 
-def _labels(comm, domain, pos, ids, is_link, box, ll, n_link):
+def _labels(comm, domain, pos, ids, is_link, box, ll, n_link, shifted=None):
     """Steps 1-4: the FOF label (smallest linking-particle ID of the group) of each local
     particle, -1 for a secondary particle with no linking particle within ll; and the number of
-    merge rounds."""
+    merge rounds. shifted: with open boundaries, the positions less the corner in the box of
+    ``open_box`` (the links are made on them, as on one rank; ``pos`` then selects the ghosts
+    with open boundaries)."""
     n = len(pos)
-    ghosts = Ghosts(comm, domain, np.full(3, box))
+    ghosts = Ghosts(comm, domain, None if shifted is not None else np.full(3, box))
     ghosts.describe(pos, np.ones(n, dtype=np.bool_), np.full(n, ll * (1.0 + REACH_PAD)))
     ghosts.select(pos, send=is_link)
+    if shifted is not None:
+        pos = shifted
     ghost_pos, ghost_ids = ghosts.send(pos, ids)
     link_idx = np.flatnonzero(is_link)
     sec_idx = np.flatnonzero(~is_link)
     nlink = len(link_idx)
     points = np.concatenate((pos[link_idx], ghost_pos))
     point_ids = np.concatenate((ids[link_idx], ghost_ids))
-    ncell = max(1, int(round((2.0 * n_link) ** (1.0 / 3.0))))  # the one-rank grid's cells
-    grid = CellGrid(points, box, ll, ids=point_ids, ncell=ncell, window_of=np.concatenate((points, pos[sec_idx])))
+    grid = CellGrid(points, box, ll, ids=point_ids, window_of=np.concatenate((points, pos[sec_idx])))
     roots = grid.roots()  # in sorted order, each set's root its smallest index: number the roots
     comp = np.empty(len(points), dtype=np.int64)
     comp[grid.order] = (np.cumsum(roots == np.arange(len(roots))) - 1)[roots]
@@ -172,9 +188,13 @@ def distributed_groups(comm, domain, pos, vel, mass, ids, ptype, box, b=0.2, min
     pos = np.ascontiguousarray(pos, dtype=np.float64)
     vel, mass, ids = np.asarray(vel, dtype=np.float64), np.asarray(mass, dtype=np.float64), np.asarray(ids)
     ptype = np.asarray(ptype, dtype=np.int64)
-    box = float(box)
-    ll, link_types, n_link = _linking_length(comm, ptype, box, b, types)
-    label, rounds = _labels(comm, domain, pos, ids, np.isin(ptype, link_types), box, ll, n_link)
+    box = None if box is None or not box > 0 else float(box)
+    ll, link_types, n_link, corner, box_ = _linking_length(comm, pos, ptype, box, b, types)
+    shifted = None if box is not None else pos - corner
+    label, rounds = _labels(comm, domain, pos, ids, np.isin(ptype, link_types), box_, ll, n_link, shifted)
+    if shifted is not None:
+        pos = shifted
+    box = box_
     member = _kept(comm, label, min_len)
 
     # 5b: the members to their group's rank; the properties there, members by ID within a group
@@ -211,6 +231,7 @@ def distributed_groups(comm, domain, pos, vel, mass, ids, ptype, box, b=0.2, min
         number = np.empty(len(order), dtype=np.int64)
         number[order] = np.arange(len(order))
         props = {name: all_groups[field][order] for field, name in GROUP_FIELDS}
+        props["GroupPos"] = props["GroupPos"] + corner  # back from the open-boundary box (0 if periodic)
         member_group = np.repeat(number, all_groups["len"])
         catalogue = assemble_catalogue(props, all_members["id"], all_members["type"], member_group, time, ll,
                                        link_types)

@@ -14,6 +14,16 @@ A candidate cell is skipped when the gap between its box and the target cell's b
 max(R_target, hmax of the candidate cell): the cell analogue of GADGET's tree test with the
 per-node maximum smoothing length, which keeps the symmetric search r < max(h_i, h_j) local in
 strongly clustered sets.
+
+This is the one cell-grid machinery of the code: SPH's density and force loops, the timestep
+limiter, the glass maker, the neighbour service (``gadgetpy.neighbours``: targets of any type over
+the sources of a type, ``candidate_pairs``) and the FOF group finder (``gadgetpy.analysis.fof``,
+``gadgetpy.parallel.fof``: ``link_roots``, ``nearest_within``) all sort their points with ``Grid``
+and gather candidates with ``gather_cells``. SPH needs the grid's geometry fixed globally (its sums
+run in cell order); the others do not (their answers are sets, minima or pairs in canonical order,
+with distances recomputed from the original positions), so they may use a grid that covers only
+the window of a periodic box their points occupy (``Grid(..., window=R)``): its memory then follows
+one rank's points rather than the box.
 """
 import math
 
@@ -27,14 +37,26 @@ class Grid:
     order (N) sorted position -> original index, cell_start (ncell+1), cell (N, sorted),
     x, y, z (sorted copies of the positions)."""
 
-    def __init__(self, pos, box, cell_size, max_cells=None, ids=None, bounds=None):
+    def __init__(self, pos, box, cell_size, max_cells=None, ids=None, bounds=None, window=None, window_of=None):
         """ids: particle IDs, to order each cell's particles by ID (the sums over neighbours then
         run in an order that does not depend on how the particles are stored: the same bits on
         any number of ranks); bounds: (lo, hi) of an open region to cover (default: the
-        particles' bounding box), and max_cells then counts for all ranks' particles."""
+        particles' bounding box), and max_cells then counts for all ranks' particles.
+
+        window (periodic boxes only): the largest search radius R the grid will serve. Along each
+        axis where the points (and ``window_of``, e.g. the targets to be searched later) leave
+        an empty stretch of at least 2 R, the grid covers only the occupied part: coordinates
+        relative to its start, with a period of the part plus at least R (``local`` maps
+        positions into these coordinates; ``x``, ``y``, ``z`` hold them). Pairs within R keep
+        their separations (they cannot cross the empty stretch) and no image of the shortened
+        period comes within R, so candidates within R are the same; distances should be
+        recomputed from the original positions by the user (the shift rounds)."""
         pos = np.ascontiguousarray(pos, dtype=np.float64)
         n = len(pos)
         self.periodic = box is not None
+        self.shift = None  # windowed axes: (start of the window per axis, period of the box)
+        if self.periodic and window is not None:
+            box, pos = self._window(pos, np.asarray(box, dtype=np.float64).reshape(3), float(window), window_of)
         if max_cells is None:
             max_cells = max(8 * n, 64)
         if self.periodic:
@@ -67,6 +89,49 @@ class Grid:
         self.y = pos[self.order, 1].copy()
         self.z = pos[self.order, 2].copy()
 
+    def _window(self, pos, box, reach, window_of):
+        """The windowed box and the points' local coordinates (see __init__)."""
+        pts = pos if window_of is None else np.concatenate((pos, np.asarray(window_of, dtype=np.float64).reshape(-1, 3)))
+        start = np.zeros(3)
+        period = box.copy()
+        windowed = False
+        for d in range(3):
+            nb = int(min(max(box[d] // max(reach, 1e-300), 1), 4096))  # bins at least R wide
+            if nb < 4 or len(pts) == 0:
+                continue
+            width = box[d] / nb
+            used = np.bincount(np.minimum((np.mod(pts[:, d], box[d]) / width).astype(np.int64), nb - 1),
+                               minlength=nb) > 0
+            occupied = np.flatnonzero(used)
+            if len(occupied) == nb:
+                continue
+            empty_after = np.diff(np.append(occupied, occupied[0] + nb)) - 1
+            j = int(np.argmax(empty_after))
+            if empty_after[j] < 2:  # an empty stretch of at least 2 bins (>= 2 R) is needed
+                continue
+            first = int(occupied[(j + 1) % len(occupied)])
+            span = nb - int(empty_after[j])  # occupied bins, cyclically from ``first``
+            start[d] = first * width
+            period[d] = (span + 1) * width  # one empty bin (>= R) beyond the occupied ones
+            windowed = True
+        if not windowed:
+            return box, pos
+        self.shift = (start, box.copy())
+        return period, self.local(pos)
+
+    def local(self, pos):
+        """Positions in the grid's coordinates (unchanged unless the grid is windowed)."""
+        pos = np.ascontiguousarray(pos, dtype=np.float64)
+        if self.shift is None:
+            return pos
+        start, box = self.shift
+        return np.ascontiguousarray(np.mod(pos - start, box))
+
+    def cell_of(self, local_pos):
+        """Cell of each position (in the grid's coordinates, clamped to the grid)."""
+        return _cell_index(np.ascontiguousarray(local_pos, dtype=np.float64).reshape(-1, 3), self.origin, self.cs,
+                           self.nc)
+
     @property
     def ncell(self):
         return int(np.prod(self.nc))
@@ -77,9 +142,8 @@ class Grid:
 
 
 @njit(cache=True)
-def _sort_by_cell(pos, origin, cs, nc):
+def _cell_index(pos, origin, cs, nc):
     n = pos.shape[0]
-    ncell = nc[0] * nc[1] * nc[2]
     cell = np.empty(n, dtype=np.int64)
     for i in range(n):
         c = 0
@@ -88,6 +152,14 @@ def _sort_by_cell(pos, origin, cs, nc):
             k = min(max(k, 0), nc[d] - 1)
             c = c * nc[d] + k
         cell[i] = c
+    return cell
+
+
+@njit(cache=True)
+def _sort_by_cell(pos, origin, cs, nc):
+    n = pos.shape[0]
+    ncell = nc[0] * nc[1] * nc[2]
+    cell = _cell_index(pos, origin, cs, nc)
     start = np.zeros(ncell + 1, dtype=np.int64)
     for i in range(n):
         start[cell[i] + 1] += 1
@@ -239,3 +311,83 @@ def alloc_buffers(cap):
     float list per target particle (its candidates or neighbours)."""
     return (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, dtype=np.int64),
             np.empty(cap, dtype=np.int64), np.empty(cap))
+
+
+@njit(cache=True, inline="always")
+def gather_within(c, radius, nc, cs, box, periodic, start, x, y, z, buffers):
+    """gather_cells for all cells within ``radius`` of cell c (no per-cell h test), growing the
+    buffers (``alloc_buffers``) when they are too small: returns (count, buffers)."""
+    bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+    m = gather_cells(c, radius, radius, bx, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+    if m < 0:
+        buffers = alloc_buffers(-m + 64)
+        bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+        m = gather_cells(c, radius, radius, bx, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+    return m, buffers
+
+
+# ------------------------------------------------------------------- targets over sources
+@njit(cache=True)
+def _candidates(ucell, ustart, torder, tx, ty, tz, trad, nc, cs, box, periodic, start, x, y, z):
+    """(target, sorted source) of every source within trad[target] of a target (grid coordinates),
+    the targets grouped by the grid cell they lie in (``ucell``, their ``torder`` ranges
+    ``ustart``). Branch-free: every candidate is written, the count advances by the test."""
+    cap = max(1024, 16 * torder.size)
+    pt = np.empty(cap, dtype=np.int64)
+    ps = np.empty(cap, dtype=np.int64)
+    npairs = 0
+    buffers = alloc_buffers(1024)
+    for u in range(ucell.size):
+        c = ucell[u]
+        rmax = 0.0
+        for q in range(ustart[u], ustart[u + 1]):
+            rmax = max(rmax, trad[torder[q]])
+        m, buffers = gather_within(c, rmax, nc, cs, box, periodic, start, x, y, z, buffers)
+        bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+        for q in range(ustart[u], ustart[u + 1]):
+            t = torder[q]
+            if npairs + m > cap:
+                while npairs + m > cap:
+                    cap *= 2
+                pt2 = np.empty(cap, dtype=np.int64)
+                ps2 = np.empty(cap, dtype=np.int64)
+                pt2[:npairs] = pt[:npairs]
+                ps2[:npairs] = ps[:npairs]
+                pt = pt2
+                ps = ps2
+            xt = tx[t]
+            yt = ty[t]
+            zt = tz[t]
+            r2max = trad[t] * trad[t]
+            for k in range(m):
+                dx = bx[k] - xt
+                dy = by[k] - yt
+                dz = bz[k] - zt
+                pt[npairs] = t
+                ps[npairs] = bidx[k]
+                npairs += dx * dx + dy * dy + dz * dz < r2max
+    return pt[:npairs], ps[:npairs]
+
+
+def candidate_pairs(grid, targets, radius):
+    """Every (target, source) with the source within ``radius`` (per target) of the target, found
+    on ``grid`` (the sources' grid; ``targets``: positions, of any particles, in the original
+    coordinates -- with an open grid its bounds must include them, with a windowed one its
+    ``window_of``). Returns (target index, source index into the grid's input), unordered; a
+    source appears more than once for a target when several periodic images are within reach
+    (radius over half the box). The test uses the grid's coordinates: callers that need an exact
+    r < radius pass a radius with a margin and test again on their own distances."""
+    tpos = grid.local(np.asarray(targets, dtype=np.float64).reshape(-1, 3))
+    if grid.periodic and grid.shift is None:
+        tpos = np.mod(tpos, grid.box)  # the images the cells' shifts refer to
+    radius = np.ascontiguousarray(np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(tpos),)))
+    if len(tpos) == 0 or len(grid.order) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    tcell = grid.cell_of(tpos)
+    torder = np.argsort(tcell, kind="stable")
+    ucell, ustart = np.unique(tcell[torder], return_index=True)
+    ustart = np.append(ustart, len(torder)).astype(np.int64)
+    pt, ps = _candidates(ucell.astype(np.int64), ustart, torder.astype(np.int64), np.ascontiguousarray(tpos[:, 0]),
+                         np.ascontiguousarray(tpos[:, 1]), np.ascontiguousarray(tpos[:, 2]), radius, grid.nc,
+                         grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y, grid.z)
+    return pt, grid.order[ps]

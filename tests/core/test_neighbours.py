@@ -4,6 +4,7 @@ scatter_add, claim and deliver. (Across ranks: tests/mpi/test_lifecycle.py.)"""
 import types
 
 import numpy as np
+import pytest
 
 from gadgetpy.neighbours import NeighbourService
 from gadgetpy.parallel.comm import SerialComm
@@ -84,3 +85,62 @@ def test_the_result_does_not_depend_on_the_order_the_particles_are_stored_in():
     nb2 = NeighbourService(sim).search(targets, 0.15, source_type=0, fields=("mass",))
     b = nb2.gather(nb2.values["mass"][nb2.source] * nb2.r)
     assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("geometry", ["open", "cube", "stretched", "slab across the faces", "tiny box"])
+def test_pairs_on_any_geometry_against_brute_force(geometry):
+    """The search runs on the cell grid of gadgetpy.sph.neighbours (windowed to the occupied part of
+    a periodic box, cells of the median radius): the pairs, their separations and distances must
+    be the brute-force ones (nearest periodic image, r < radius), in target then source-ID order,
+    for radii from 0 to beyond half the box (where several images of a source are within reach:
+    one pair, the nearest image)."""
+    rng = np.random.default_rng(7)
+    box = {"open": None, "cube": np.ones(3), "stretched": np.array([1.0, 0.5, 0.25]),
+           "slab across the faces": np.ones(3), "tiny box": np.full(3, 0.1)}[geometry]
+    ng, nt = 500, 60
+    p = Particles([ng, 0, 0, 0, nt, 0])
+    extent = box if box is not None else np.array([3.0, 1.0, 2.0])
+    p.pos[:] = rng.uniform(0, 1, (p.n, 3)) * extent
+    if geometry == "slab across the faces":  # |x - 0| < 0.1 around the periodic face, clustered in y
+        p.pos[:, 0] = np.mod(rng.normal(0.0, 0.04, p.n), 1.0)
+        p.pos[:, 1] = np.mod(0.3 + rng.normal(0.0, 0.05, p.n), 1.0)
+    p.ids[:] = rng.permutation(np.arange(10, 10 + p.n)).astype(np.uint64)
+    p.mass[:] = 1.0
+    sim = types.SimpleNamespace(particles=p, comm=SerialComm(), boxsize=box, domain=None)
+    targets = np.arange(ng, ng + nt)
+    scale = float(np.min(extent))
+    radius = rng.uniform(0.0, 0.3, nt) * scale
+    radius[:5] = [0.0, 0.6 * scale, 0.9 * scale, 1e-4 * scale, 0.51 * scale]
+    nb = NeighbourService(sim).search(targets, radius, source_type=0)
+    for k, t in enumerate(targets):
+        dx = p.pos[:ng] - p.pos[t]
+        if box is not None:
+            dx -= box * np.rint(dx / box)
+        r = np.sqrt(np.einsum("ij,ij->i", dx, dx))
+        j = np.flatnonzero(r < radius[k])
+        j = j[np.argsort(p.ids[j])]
+        pairs = slice(nb.offsets[k], nb.offsets[k + 1])
+        assert np.array_equal(nb.source[pairs], j), (k, radius[k])
+        assert np.array_equal(nb.r[pairs], r[j]) and np.array_equal(nb.dx[pairs], dx[j])
+    assert nb.count().sum() > 5 * nt and nb.count()[2] >= nb.count()[1] > 0
+
+
+def test_the_grid_of_a_slab_covers_only_the_slab():
+    """A periodic grid over points that fill a tenth of the box in x (across the faces): the
+    windowed grid's period in x is the slab and a bin, not the box, and the candidates within R
+    are the brute-force ones."""
+    from gadgetpy.sph.neighbours import Grid, candidate_pairs
+
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(0, 1, (3000, 3))
+    pos[:, 0] = np.mod(rng.uniform(-0.05, 0.05, 3000), 1.0)
+    R = 0.02
+    grid = Grid(pos, np.ones(3), R, window=R)
+    assert grid.shift is not None and grid.box[0] < 0.2 and grid.box[1] == 1.0
+    t, s = candidate_pairs(grid, pos[:200], np.full(200, R))
+    d = pos[None, :, :] - pos[:200, None, :]
+    d -= np.rint(d)
+    r = np.sqrt(np.sum(d * d, axis=-1))
+    got = set(zip(t.tolist(), s.tolist()))
+    assert set(zip(*np.nonzero(r < R * (1 - 1e-9)))) <= got <= set(zip(*np.nonzero(r < R * (1 + 1e-9))))
+    assert len(got) - 200 > 100  # pairs beyond the targets themselves

@@ -310,3 +310,37 @@ def test_yt_opens_the_group_catalogue(tmp_path):
     np.testing.assert_allclose(pos.to("code_length").d, cat["GroupPos"], rtol=1e-6)
     # code length 1 kpc/h comoving at a = 0.25: unit_base as the README says gives the cgs values
     np.testing.assert_allclose(pos.to("cm").d, cat["GroupPos"] * 3.085678e21 * 0.25 / 0.7, rtol=1e-6)
+
+
+@pytest.mark.parametrize("corner", [(0.0, 0.0, 0.0), (0.5, 0.97, 0.0)])
+def test_a_grid_over_part_of_the_box_links_as_the_whole_box(corner):
+    """The distributed finder puts one rank's points on a grid that covers only the part of the
+    box they occupy (CellGrid(window_of=...), sph.neighbours.Grid(window=...)): here a clustered
+    slab of a third of the box, once across the periodic faces; the links (scipy's periodic
+    cKDTree pairs, an independent search) and the nearest linking point of each secondary query
+    must be those of the whole-box grid."""
+    rng = np.random.default_rng(5)
+    box = 1.0
+    pos = np.mod(_clustered(6000, box, 3) * np.array([1.0, 0.3, 1.0]) + np.asarray(corner), box)
+    ll = 0.2 / 6000 ** (1 / 3)
+    queries = np.mod(pos[rng.choice(len(pos), 500)] + rng.normal(0, ll, (500, 3)), box)
+    ids = rng.permutation(len(pos))
+    windowed = fof.CellGrid(pos, box, ll, ids=ids, window_of=np.concatenate((pos, queries)))
+    assert windowed.grid.shift is not None and windowed.grid.box[1] < 0.5 * box  # the y axis is windowed
+    whole = fof.CellGrid(pos, box, ll, ids=ids)
+    assert whole.grid.shift is None
+    labels = _reference_partition(pos, box, ll, cKDTree(pos, boxsize=box).query_pairs(ll, output_type="ndarray"))
+    for grid in (windowed, whole):
+        roots = np.empty(len(pos), dtype=np.int64)
+        roots[grid.order] = grid.order[grid.roots()]
+        _same_partition(fof._number_groups(roots, 5, ids), labels, 5)
+    near = windowed.nearest(queries)
+    assert np.array_equal(near, whole.nearest(queries)) and 200 < (near >= 0).sum() < 500
+    # the nearest within ll, ties by ID: against brute force
+    d = queries[:, None, :] - pos[None, :, :]
+    d -= box * np.rint(d / box)
+    r2 = np.sum(d * d, axis=-1)
+    for q in range(0, 500, 7):
+        cand = np.flatnonzero(r2[q] <= ll * ll)
+        best = cand[r2[q, cand] == r2[q, cand].min()] if len(cand) else []
+        assert near[q] == (min(best, key=lambda j: ids[j]) if len(best) else -1)
