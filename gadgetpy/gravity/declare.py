@@ -14,4 +14,7 @@ register(
           doc="|a| of the particle's last force computation (the relative opening criterion)"),
     Field("grav_work", None, "f8", 1, ALL_TYPES, module="gravity", snapshot=False, has_units=False,
           doc="interactions of the last force computations times the rank's cost (domain balance)"),
+    Field("grav_pot", None, "f8", 1, ALL_TYPES, velocity=2, module="gravity", snapshot=False, restart=False,
+          doc="potential of the last force computation of all particles (kept for the energy log and "
+              "snapshots while the positions are unchanged)"),
 )

@@ -1,4 +1,6 @@
 """GravityModule: tree gravity plugged into a gadgetpy run (see gadgetpy.modules.Module)."""
+import hashlib
+
 import numpy as np
 
 from gadgetpy.errors import ParameterError
@@ -81,8 +83,9 @@ class GravityModule(Module):
         # grav_work (interactions of the last force computations): valid once computed
         self._aold_valid = False
         self._work_valid = False
-        self._pot = None
-        self._pot_pos = None
+        # the potential of the last all-active force computation is kept in the field grav_pot,
+        # valid while the positions it was computed at are unchanged: _pot_key is their digest
+        self._pot_key = None
         self.domain = None
         self.comm = comm_of(sim)
 
@@ -92,6 +95,7 @@ class GravityModule(Module):
         softening_per_type(sim.params, self._a(sim), self.comoving, sim.particles.npart)  # check now
         sim.particles.allocate("grav_aold")
         sim.particles.allocate("grav_work")
+        sim.particles.allocate("grav_pot")
         if self.want_pot:
             sim.particles.allocate("pot")
 
@@ -100,7 +104,13 @@ class GravityModule(Module):
         return self._sim.particles.grav_aold if self._aold_valid else None
 
     def particles_changed(self, sim):
-        self._pot = self._pot_pos = None  # the potential cache is for the old set
+        self._pot_key = None  # the potential kept is of the old set
+
+    @staticmethod
+    def _positions_key(p):
+        """A digest of the positions (BLAKE2b, 128 bits: equal digests mean equal positions but
+        with a chance of 2^-128), instead of a copy of them."""
+        return p.n, hashlib.blake2b(np.ascontiguousarray(p.pos).tobytes(), digest_size=16).digest()
 
     @staticmethod
     def _a(sim):
@@ -174,10 +184,10 @@ class GravityModule(Module):
         self._aold_valid = self._work_valid = True
         self.interactions = float(nint[active].mean()) if len(active) else 0.0
         if all_active:
-            self._pot = pot
-            self._pot_pos = p.pos.copy()
+            p.grav_pot[:] = pot
+            self._pot_key = self._positions_key(p)
         else:
-            self._pot = None
+            self._pot_key = None
 
     def _rank_cost(self, nint_active):
         """The work of a particle is its interaction count times this rank's measured walk time
@@ -199,15 +209,15 @@ class GravityModule(Module):
     def _potential(self, sim):
         p = sim.particles
         self._n = p.n
-        cached = self._pot is not None and self._pot_pos is not None and np.array_equal(self._pot_pos, p.pos)
+        cached = self._pot_key is not None and self._pot_key == self._positions_key(p)
         if self.comm.min(int(cached)):
-            return self._pot
+            return p.grav_pot
         if self.comm.sum(p.n) == 0:
             return np.zeros(0)
         _, pot, _ = self._forces(sim, None)
-        self._pot = pot
-        self._pot_pos = p.pos.copy()
-        return pot
+        p.grav_pot[:] = pot
+        self._pot_key = self._positions_key(p)
+        return p.grav_pot
 
     def energies(self, sim):
         p = sim.particles

@@ -100,3 +100,31 @@ def test_decomposition_work_is_scaled_by_the_measured_cost_of_the_rank():
             let.distributed_tree_forces.last_traffic = saved
     module.comm = types.SimpleNamespace(size=1)
     assert module._rank_cost(np.full(10, 5)) == 1.0
+
+
+def test_the_potential_is_kept_in_the_field_table_while_the_positions_stay(monkeypatch):
+    """The potential of an all-active force computation is a field row (grav_pot, carried by the
+    particle set like every other), reused by the energy log while the positions are those it was
+    computed at, and computed again (the same bits) once any position changed or the set did."""
+    pos, vel, m = make_plummer(500, seed=2)
+    sim = fake_sim(pos, vel, m)
+    mod = GravityModule(sim)
+    mod.setup(sim, False)
+    mod.compute_forces(sim, ActiveSet(sim.particles, np.arange(500)))
+    kept = sim.particles.grav_pot.copy()
+    assert sim.particles.has("grav_pot") and np.all(kept < 0)
+    assert not any(isinstance(v, np.ndarray) and len(v) == 500 for v in vars(mod).values())
+    calls = []
+    forces = mod._forces
+    monkeypatch.setattr(mod, "_forces", lambda *a: calls.append(1) or forces(*a))
+    e = mod.energies(sim)["potential"]
+    assert calls == [] and e == 0.5 * np.dot(m, kept)  # reused
+    sim.particles.pos[7, 0] += 1e-3
+    mod.energies(sim)
+    assert calls == [1]  # one position moved: computed again
+    sim.particles.pos[7, 0] -= 1e-3
+    mod.energies(sim)
+    assert calls == [1, 1] and np.array_equal(sim.particles.grav_pot, kept)
+    mod.particles_changed(sim)
+    mod.energies(sim)
+    assert calls == [1, 1, 1]
