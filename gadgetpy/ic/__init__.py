@@ -28,6 +28,8 @@ SCENES = {
                   "Zel'dovich or 2LPT displacements (dark matter, optionally gas)"),
     "zeldovich": ("gadgetpy.ic.zeldovich", "Zel'dovich pancake: one plane sine wave in an Einstein-de Sitter box "
                   "(analytic solution until the caustic)"),
+    "bh-bondi": ("gadgetpy.ic.bh_bondi", "a black hole (type 5, with BH_Mass) at rest at the centre of a uniform "
+                 "periodic gas lattice (Bondi accretion, Eddington-limited growth)"),
 }
 
 
