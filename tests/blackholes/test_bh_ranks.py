@@ -1,0 +1,59 @@
+"""Same bits on 1 and 2 ranks and after a restart, swallowing, feedback and a merger included: two
+black holes 0.03 kpc apart at 1 km/s (they merge at the first step), a deficit of BH_Mass over the
+dynamical mass (swallowing), feedback (eps_f 1e-3), moving, jittered gas."""
+import numpy as np
+import pytest
+
+import bhbox
+import h5py
+
+
+def _flow(pos):
+    v = np.zeros_like(pos)
+    v[:, 0] = 5.0 + 2.0 * np.sin(2 * np.pi * pos[:, 1])
+    return v
+
+
+def _params(d):
+    return bhbox.box(str(d), n=12, bh_pos=((0.5, 0.5, 0.5), (0.53, 0.5, 0.5), (0.1, 0.1, 0.1)),
+                     bh_mass=(2e-4, 1e-4, 1e-4), bh_dyn=(1e-4, 1e-4, 5e-5), bh_vel=((1.0, 2.0, 0.0), (1.0, 1.0, 0.0),
+                                                                                  (0.0, 0.0, 3.0)),
+                     gas_vel=_flow, jitter=0.3, t_end=0.002, snap=0.001,
+                     extra=dict(BlackHoleFeedbackFactor=1e-3))
+
+
+def _read(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        for t in [k for k in f if k.startswith("PartType")]:
+            order = np.argsort(f[t]["ParticleIDs"][...])
+            for name in f[t]:
+                out[f"{t}/{name}"] = f[t][name][...][order]
+    return out
+
+
+@pytest.mark.mpi
+def test_black_holes_same_bits_on_two_ranks_and_after_a_restart(tmp_path):
+    dirs = {}
+    for name, ranks, stop in (("one", 1, None), ("two", 2, None), ("restart", 1, 2)):
+        d = tmp_path / name
+        d.mkdir()
+        params = _params(d)
+        if stop:
+            bhbox.run(["run", params, "--quiet", "--steps", str(stop)])
+            bhbox.run(["run", params, "--quiet", "--restart"])
+        else:
+            bhbox.run(["run", params, "--quiet"], ranks)
+        dirs[name] = d / "out"
+    for name in ("two", "restart"):
+        for k in (1, 2):
+            a, b = (_read(dirs[x] / f"snapshot_{k:03d}.hdf5") for x in ("one", name))
+            assert sorted(a) == sorted(b)
+            for key in a:
+                assert np.array_equal(a[key], b[key]), f"{name}: snapshot {k}: {key} differs"
+        for log in ("blackhole_details.txt", "blackhole_mergers.txt"):
+            assert (dirs["one"] / log).read_text() == (dirs[name] / log).read_text(), f"{name}: {log} differs"
+    last = _read(dirs["one"] / "snapshot_002.hdf5")
+    assert len(last["PartType5/ParticleIDs"]) == 2  # the merger happened
+    assert len(last["PartType0/ParticleIDs"]) < 12**3  # gas was swallowed
+    assert "absorbed" in (dirs["one"] / "blackhole_mergers.txt").read_text()
