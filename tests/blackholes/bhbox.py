@@ -2,7 +2,6 @@
 holes placed in it, no gravity: SPH forces cancel on the lattice, so the gas stays the uniform medium
 the Bondi rate refers to until black holes swallow or heat it. Shared by the black-hole tests."""
 import os
-import subprocess
 import sys
 
 import numpy as np
@@ -11,6 +10,8 @@ from gadgetpy.units import PROTONMASS, Units
 from testutils import write_hdf5_ics_independently, write_params
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "tests", "starformation"))
+from sfbox import assert_same_bits, read, run  # noqa: E402,F401  (the star formation tests' run helpers)
 UNITS = Units(3.085678e21, 1.989e43, 1e5)
 RHO = 1.0 * PROTONMASS / 0.76 / UNITS.density  # n_H = 1 cm^-3, X = 0.76
 GAMMA = 5.0 / 3.0
@@ -64,11 +65,3 @@ def details(out):
     cols = list(zip(*rows))
     return {name: (np.array(c, dtype=np.uint64) if name in ("ID", "step", "ngb") else np.array(c, dtype=float))
             for name, c in zip(names, cols)}
-
-
-def run(args, ranks=1):
-    launcher = [] if ranks == 1 else [os.path.join(os.path.dirname(sys.executable), "mpiexec"), "-n", str(ranks)]
-    done = subprocess.run(launcher + [sys.executable, "-m", "gadgetpy", *args], capture_output=True, text=True,
-                          env=dict(os.environ, PYTHONPATH=ROOT, NUMBA_NUM_THREADS="1"), timeout=1800)
-    assert done.returncode == 0, done.stderr
-    return done

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 import bhbox
-import h5py
 
 
 def _flow(pos):
@@ -22,16 +21,6 @@ def _params(d):
                      extra=dict(BlackHoleFeedbackFactor=1e-3))
 
 
-def _read(path):
-    out = {}
-    with h5py.File(path, "r") as f:
-        for t in [k for k in f if k.startswith("PartType")]:
-            order = np.argsort(f[t]["ParticleIDs"][...])
-            for name in f[t]:
-                out[f"{t}/{name}"] = f[t][name][...][order]
-    return out
-
-
 @pytest.mark.mpi
 def test_black_holes_same_bits_on_two_ranks_and_after_a_restart(tmp_path):
     dirs = {}
@@ -46,14 +35,10 @@ def test_black_holes_same_bits_on_two_ranks_and_after_a_restart(tmp_path):
             bhbox.run(["run", params, "--quiet"], ranks)
         dirs[name] = d / "out"
     for name in ("two", "restart"):
-        for k in (1, 2):
-            a, b = (_read(dirs[x] / f"snapshot_{k:03d}.hdf5") for x in ("one", name))
-            assert sorted(a) == sorted(b)
-            for key in a:
-                assert np.array_equal(a[key], b[key]), f"{name}: snapshot {k}: {key} differs"
+        bhbox.assert_same_bits(dirs["one"], dirs[name], [1, 2])
         for log in ("blackhole_details.txt", "blackhole_mergers.txt"):
             assert (dirs["one"] / log).read_text() == (dirs[name] / log).read_text(), f"{name}: {log} differs"
-    last = _read(dirs["one"] / "snapshot_002.hdf5")
+    last, _ = bhbox.read(dirs["one"] / "snapshot_002.hdf5")
     assert len(last["PartType5/ParticleIDs"]) == 2  # the merger happened
     assert len(last["PartType0/ParticleIDs"]) < 12**3  # gas was swallowed
     assert "absorbed" in (dirs["one"] / "blackhole_mergers.txt").read_text()
