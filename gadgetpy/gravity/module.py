@@ -159,6 +159,8 @@ class GravityModule(Module):
             p.grav_aold[:] = np.sqrt((acc0 ** 2).sum(axis=1))
             self._aold_valid = True
         acc, pot, nint = self._forces(sim, None if all_active else mask)
+        if self.want_pot and pot is not None:  # the potential of the active particles at their force time
+            p.pot[active] = pot[active]  # (black holes reposition on it; snapshots refill every particle)
         cost = self._rank_cost(nint[active])
         work = p.grav_work
         if len(active) == n:  # every local particle (active is 0 .. n-1): whole arrays

@@ -100,3 +100,20 @@ def test_decomposition_work_is_scaled_by_the_measured_cost_of_the_rank():
             let.distributed_tree_forces.last_traffic = saved
     module.comm = types.SimpleNamespace(size=1)
     assert module._rank_cost(np.full(10, 5)) == 1.0
+
+
+def test_evalpotential_keeps_the_potential_of_the_active_particles():
+    """With EVALPOTENTIAL the field pot holds, after each force computation, the potential of the
+    active particles (what black-hole repositioning reads every step), the others untouched; checked
+    against the direct sum to the force accuracy (ErrTolForceAcc 0.005 on the forces; 1e-2 here)."""
+    pos, vel, m = make_plummer(1000, seed=4)
+    sim = fake_sim(pos, vel, m, {"EVALPOTENTIAL": True}, G=1.0)
+    mod = GravityModule(sim)
+    mod.setup(sim, False)
+    active = np.arange(0, 1000, 4)
+    mod.compute_forces(sim, ActiveSet(sim.particles, active))
+    _, pot = gravity.direct_accelerations(pos, m, 0.02, G=1.0, potential=True)
+    p = sim.particles
+    assert np.allclose(p.pot[active], pot[active], rtol=1e-2)
+    rest = np.setdiff1d(np.arange(1000), active)
+    assert np.all(p.pot[rest] == 0.0)
