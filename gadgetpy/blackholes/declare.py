@@ -36,9 +36,9 @@ declare(
     Param("BlackHoleAccretionTimestepFactor", float, 0.25, "", "gadgetpy: a black hole's timestep is at most "
           "this factor times BH_Mass / Mdot (GADGET-3's accretion criterion, whose factor is 0.25)", _M,
           minimum=0.0),
-    Param("BH_REPOSITION_ON_POTMIN", bool, False, "", "GADGET-3's option to move black holes to the potential "
-          "minimum of their neighbours: not built in gadgetpy (the gravity module evaluates the potential only "
-          "for snapshots and energies); a run that sets it stops with an error", _M, kind="config"),
+    Param("BH_REPOSITION_ON_POTMIN", bool, False, "", "move each active black hole to the position of its gas "
+          "neighbour of the lowest potential where that is below its own (GADGET-3's REPOSITION_ON_POTMIN; needs "
+          "SELFGRAVITY and EVALPOTENTIAL)", _M, kind="config"),
 )
 
 register_module(ModuleSpec("blackholes", "gadgetpy.blackholes.module:BlackHoleModule", "BLACK_HOLES",

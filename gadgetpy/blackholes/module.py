@@ -91,9 +91,11 @@ class BlackHoleModule(Module):
         self.seed_mass = float(p["SeedBlackHoleMass"])
         self.min_fof_mass = float(p["MinFoFMassForNewSeed"])
         self.dt_factor = float(p["BlackHoleAccretionTimestepFactor"])
-        if p["BH_REPOSITION_ON_POTMIN"]:
-            raise ParameterError(f"{sim.source}: BH_REPOSITION_ON_POTMIN is not built in gadgetpy (the gravity "
-                                 "module evaluates the potential only for snapshots and energies); remove it")
+        self.reposition = bool(p["BH_REPOSITION_ON_POTMIN"])
+        if self.reposition and not (p["SELFGRAVITY"] and (p["EVALPOTENTIAL"] or p["OUTPUT_POTENTIAL"])):
+            raise ParameterError(f"{sim.source}: BH_REPOSITION_ON_POTMIN moves black holes to the potential minimum "
+                                 "of their gas neighbours: it needs SELFGRAVITY and EVALPOTENTIAL (the potential of "
+                                 "every step)")
         if not p["HydrodynamicsOn"]:
             raise ParameterError(f"{sim.source}: BLACK_HOLES needs the gas: HydrodynamicsOn must be on")
         self.seeding = self.min_fof_mass > 0
@@ -111,7 +113,7 @@ class BlackHoleModule(Module):
         self.gamma = float(sim.gamma)
         self.last_seed_time = None
         self.stats = {"e_feedback": 0.0, "e_injected": 0.0, "swallowed": 0, "swallowed_mass": 0.0, "mergers": 0,
-                      "seeded": 0, "mass_accreted": 0.0}
+                      "seeded": 0, "mass_accreted": 0.0, "repositioned": 0}
         self._new_seeds = False
 
     # ------------------------------------------------------------------ set-up and state
@@ -250,7 +252,8 @@ class BlackHoleModule(Module):
         if len(gone):
             sim.lifecycle.remove(gone)
         # feedback into the gas that stays (kernel-weighted, normalised over it)
-        nbf = sim.neighbours.search(g5, h, source_type=0, fields=("mass",), source_mask=~swallowed)
+        nbf = sim.neighbours.search(g5, h, source_type=0, fields=("mass", "pot") if self.reposition else ("mass",),
+                                    source_mask=~swallowed)
         tf = nbf.pair_target
         wf = self._kernel(nbf.r, h[tf])
         norm = nbf.gather(nbf.values["mass"][nbf.source] * wf)
@@ -263,7 +266,30 @@ class BlackHoleModule(Module):
         self.stats["e_injected"] += float(np.sum(p.mass[gas0][heated] * du[heated]))
         self._log_details(sim, bh, mdot_bondi, mdot_edd, rho * a3inv, v_rel, nb.count(), dt, e_fb, sw_mass)
         self._merge(sim, bh, h, c_s)
+        if self.reposition:
+            self._reposition(sim, g5, nbf)
         return swallowed
+
+    def _reposition(self, sim, g5, nb):
+        """Each active black hole moves to the position of its gas neighbour of the lowest potential (the
+        gravity module's of that particle's last force computation; ties: the smallest ID; ``nb``: the
+        search over the gas that stays) where that is below its own (GADGET-3's REPOSITION_ON_POTMIN); the velocity stays."""
+        p = sim.particles
+        pot = nb.values["pot"][nb.source]
+        order = np.lexsort((pot, nb.pair_target))  # per target by potential; ties: source-ID order (stable)
+        starts = nb.offsets[:-1][nb.count() > 0]
+        best = order[starts]
+        t = nb.pair_target[best]
+        lower = pot[best] < p.pot[g5[t]]
+        if lower.any():
+            i = g5[t[lower]]
+            p.pos[i] += nb.dx[best[lower]]
+            if sim.boxsize is not None:
+                from gadgetpy.io.ics import wrap_positions
+
+                p.pos[i] = wrap_positions(p.pos[i], sim.boxsize)
+            p.pot[i] = pot[best[lower]]
+            self.stats["repositioned"] += int(lower.sum())
 
     @staticmethod
     def _absorb(p, idx, rows):
