@@ -236,8 +236,11 @@ class BlackHoleModule(Module):
         deficit = p.bh_mass[bh] - p.mass[g5]
         prob = np.where((rho[t] > 0) & (deficit[t] > 0), w * deficit[t] / safe[t], 0.0)
         tid = nb.target_ids[t]
-        draw = uniform(sim.seed, sim.ti, STREAM, tid, nb.values["ids"][nb.source])
-        keys = np.where(draw < prob, tid, NONE).astype(np.uint64)
+        keys = np.full(len(prob), NONE, dtype=np.uint64)
+        cand = np.flatnonzero(prob > 0)  # draws only where a swallow can happen (the draw is per pair anyway)
+        if len(cand):
+            draw = uniform(sim.seed, sim.ti, STREAM, tid[cand], nb.values["ids"][nb.source[cand]])
+            keys[cand[draw < prob[cand]]] = tid[cand[draw < prob[cand]]]
         won, rank, index = nb.claim(keys)
         gas0 = p.slice(0)
         gone = np.flatnonzero(won[gas0] != NONE) + gas0.start  # my swallowed gas (global indices)
