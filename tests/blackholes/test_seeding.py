@@ -2,6 +2,7 @@
 (0.3 against a linking length of 0.035): A (mass 0.077) and B (0.077, holding a black hole already)
 above MinFoFMassForNewSeed = 0.01, C (0.0019) below it."""
 import numpy as np
+import pytest
 
 import bhbox
 from testutils import write_hdf5_ics_independently, write_params
@@ -66,3 +67,20 @@ def test_seeding_makes_one_black_hole_in_each_qualifying_group(tmp_path):
     assert np.isclose(p.bh_mass[k], 2e-6 + 0.9 * np.sum(d["Mdot"][mine] * d["dt"][mine]), rtol=1e-12, atol=0)
     assert p.mass[p.offsets[5] + k] >= 1e-4 * (1 - 1e-12)
     assert np.all(np.abs(p.pos[p.offsets[5] + k] - CENTRES[0]) < 0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.mpi
+def test_seeding_same_bits_on_two_ranks(tmp_path):
+    """The same scene on 1 and 2 ranks (the distributed FOF, the group masses broadcast from rank 0,
+    the candidates gathered from every rank): the same snapshots bit for bit and the same logs."""
+    dirs = {}
+    for name, ranks in (("one", 1), ("two", 2)):
+        d = tmp_path / name
+        d.mkdir()
+        bhbox.run(["run", _ics(d), "--quiet"], ranks)
+        dirs[name] = d / "out"
+    bhbox.assert_same_bits(dirs["one"], dirs["two"], [0, 1])
+    for log in ("blackhole_details.txt", "blackhole_mergers.txt"):
+        assert (dirs["one"] / log).read_text() == (dirs["two"] / log).read_text(), log
+    assert "seed at step" in (dirs["one"] / "blackhole_mergers.txt").read_text()
