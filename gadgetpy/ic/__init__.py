@@ -33,6 +33,8 @@ SCENES = {
                     "Msun, km/s)"),
     "galaxy-collision": ("gadgetpy.ic.galaxy_collision", "two disc galaxies on a parabolic orbit, each with a seed "
                          "black hole (type 5) at its centre"),
+    "bh-bondi": ("gadgetpy.ic.bh_bondi", "a black hole (type 5, with BH_Mass) at rest at the centre of a uniform "
+                 "periodic gas lattice (Bondi accretion, Eddington-limited growth)"),
 }
 
 
