@@ -34,7 +34,7 @@ from scipy.integrate import quad
 from scipy.spatial import cKDTree
 
 import bwbox
-from gadgetpy.units import BOLTZMANN, PROTONMASS, SEC_PER_YEAR, SOLAR_MASS
+from gadgetpy.units import BOLTZMANN, HUBBLE, PROTONMASS, SEC_PER_MEGAYEAR, SEC_PER_YEAR, SOLAR_MASS
 from testutils import write_hdf5_ics_independently
 
 N = 8
@@ -63,7 +63,11 @@ def chabrier_sn_per_msun(m1=8.0, m2=40.0):
     return number / mass
 
 
-def _scene(tmp_path, turn_off, star_mass_msun, t_end_myr, dt_myr):
+def _scene(tmp_path, turn_off, star_mass_msun, t_end_myr, dt_myr, comoving=None):
+    """The ICs and parameters; returns them with the physical lattice (positions in kpc, mass and u
+    in the units of sfbox). ``comoving`` = (a0, h): the same physical scene at scale factor a0 of
+    an Einstein-de Sitter run whose code units carry h (kpc/h, 1e10 Msun/h), the star formed
+    T_BEGIN Myr before a0 (t(a) = 2 a^1.5 / (3 H0))."""
     from gadgetpy.cooling import CoolingTables, equilibrium_abundances
 
     units = bwbox.UNITS
@@ -76,23 +80,37 @@ def _scene(tmp_path, turn_off, star_mass_msun, t_end_myr, dt_myr):
     star = np.array([[0.5 + 0.31 / N, 0.5 + 0.17 / N, 0.5 + 0.23 / N]]) * BOX
     m_gas = rho * BOX**3 / ngas
     m_star = star_mass_msun * SOLAR_MASS / units.mass
-    write_hdf5_ics_independently(
-        tmp_path / "ics.hdf5", time=T_BEGIN * bwbox.MYR, particles=
-        {0: {"Coordinates": pos, "Velocities": np.zeros((ngas, 3)), "ParticleIDs": np.arange(1, ngas + 1, dtype=np.uint64),
-             "InternalEnergy": np.full(ngas, u0), "Masses": np.full(ngas, m_gas)},
-         4: {"Coordinates": star, "Velocities": np.zeros((1, 3)), "ParticleIDs": np.array([ngas + 1], dtype=np.uint64),
-             "Masses": np.array([m_star]), "StellarFormationTime": np.zeros(1),
-             "Metallicity": np.array([0.02]), "SNIIEnergyReleased": np.zeros(1)}}, box=BOX)
     myr = bwbox.MYR
-    values = dict(InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"), TimeBegin=T_BEGIN * myr,
-                  TimeMax=(T_BEGIN + t_end_myr) * myr, TimeBetSnapshot=t_end_myr * myr, MaxSizeTimestep=dt_myr * myr,
-                  BoxSize=BOX, PERIODIC=True, DesNumNgb=NGB, MaxNumNgbDeviation=1, CourantFac=0.3, COOLING=True,
+    times = dict(TimeBegin=T_BEGIN * myr, TimeMax=(T_BEGIN + t_end_myr) * myr, TimeBetSnapshot=t_end_myr * myr,
+                 MaxSizeTimestep=dt_myr * myr)
+    to_code = (1.0, 1.0)  # length and mass factors
+    formed = 0.0
+    if comoving:
+        a0, h = comoving
+        t0 = 2.0 / (3.0 * HUBBLE * h) * a0**1.5  # s
+        a_end = ((t0 + t_end_myr * SEC_PER_MEGAYEAR) / t0) ** (2.0 / 3.0) * a0
+        formed = ((t0 - T_BEGIN * SEC_PER_MEGAYEAR) / t0) ** (2.0 / 3.0) * a0
+        times = dict(TimeBegin=a0, TimeMax=a_end, TimeBetSnapshot=a_end / a0 * 1.01, TimeOfFirstSnapshot=a_end,
+                     MaxSizeTimestep=dt_myr * SEC_PER_MEGAYEAR / t0 / 1.5, ComovingIntegrationOn=1, Omega0=1.0,
+                     OmegaLambda=0.0, OmegaBaryon=0.04, HubbleParam=h, CritOverDensity=0.0)
+        to_code = (h / a0, h)
+    values = dict(InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"), **times,
+                  BoxSize=BOX * to_code[0], PERIODIC=True, DesNumNgb=NGB, MaxNumNgbDeviation=1, CourantFac=0.3, COOLING=True,
                   TreecoolFile="none", METAL_COOLING=False, STARFORMATION=True, MULTIPHASE=False,
                   CritPhysDensity=1e8, BLASTWAVE_FEEDBACK=True, bSNTurnOffCooling=turn_off, dESN=ESN,
                   achIMF="Chabrier", TimeBetStatistics=0.0, OUTPUT_IN_DOUBLEPRECISION=True,
                   UnitLength_in_cm=units.length, UnitMass_in_g=units.mass, UnitVelocity_in_cm_per_s=units.velocity,
                   SofteningComovingClass1=0.001, SofteningMaxPhysClass1=0.001, SofteningClassOfPartType0=1,
                   SofteningClassOfPartType4=1, TimeLimitCPU=1e6)
+    lc, mc = to_code
+    write_hdf5_ics_independently(
+        tmp_path / "ics.hdf5", time=times["TimeBegin"], box=BOX * lc, particles={
+            0: {"Coordinates": pos * lc, "Velocities": np.zeros((ngas, 3)),
+                "ParticleIDs": np.arange(1, ngas + 1, dtype=np.uint64), "InternalEnergy": np.full(ngas, u0),
+                "Masses": np.full(ngas, m_gas * mc)},
+            4: {"Coordinates": star * lc, "Velocities": np.zeros((1, 3)), "ParticleIDs": np.array([ngas + 1], dtype=np.uint64),
+                "Masses": np.array([m_star * mc]), "StellarFormationTime": np.array([formed]),
+                "Metallicity": np.array([0.02]), "SNIIEnergyReleased": np.zeros(1)}})
     return bwbox.sfbox.write_params(tmp_path / "p.yml", **values), pos, star[0], m_gas, u0
 
 
@@ -119,35 +137,41 @@ def _run_recording(params):
     return sim, module, history
 
 
-def test_blastwave_neighbours_do_not_cool_until_t_e_then_cool(tmp_path):
+def _expected(params, pos, star, m_gas, u0, e51, expansion=1.0):
+    """R_E [kpc], t_E [s] and the lattice indices of the neighbours within R_E, from the paper's
+    formulas and the ambient state at the star (kernel sums over its NGB nearest, h the distance
+    of the next: the lattice does not move before the event), all physical. ``expansion`` = a0 /
+    a_event in comoving runs: the lattice expanded adiabatically, rho ~ a^-3 and P ~ a^-5."""
+    from gadgetpy.params import loader
     from gadgetpy.sph.kernels import kernel_values
+    from gadgetpy.sph.module import choose_kernel
 
+    units = bwbox.UNITS
+    dist, idx = cKDTree(pos, boxsize=BOX).query(star, k=NGB + 1)
+    h = dist[NGB]
+    w = kernel_values(choose_kernel(loader.load(params)), dist[:NGB] / h)[0] / h**3
+    rho_star = float(np.sum(m_gas * w)) * units.density * expansion**3  # g cm^-3
+    pressure = (5.0 / 3.0 - 1.0) * float(np.sum(m_gas * u0 * w)) * units.density * units.specific_energy * expansion**5
+    n0, p04 = rho_star / PROTONMASS, pressure / BOLTZMANN / 1e4
+    r_e = 10**1.74 * e51**0.32 * n0**-0.16 * p04**-0.20 * 3.085678e18 / units.length  # kpc
+    t_e = 10**5.92 * e51**0.31 * n0**0.27 * p04**-0.64 * SEC_PER_YEAR  # s
+    inside = idx[:NGB][dist[:NGB] < r_e]
+    print(f"E51 {e51:.3f}, n0 {n0:.3f} cm^-3, P04 {p04:.3f}: R_E {r_e * 1e3:.2f} pc (h {h * 1e3:.2f} pc, "
+          f"{len(inside)} of {NGB} inside), t_E {t_e / SEC_PER_MEGAYEAR:.4f} Myr")
+    assert 0 < len(inside) < NGB
+    assert np.min(np.abs(dist[:NGB] / r_e - 1.0)) > 0.01  # no neighbour on the edge of R_E
+    return r_e, t_e, inside
+
+
+def test_blastwave_neighbours_do_not_cool_until_t_e_then_cool(tmp_path):
     star_msun = 300.0  # ~3 SN II of 1e51 erg
     units = bwbox.UNITS
-    n_sn = chabrier_sn_per_msun()
-    e51 = star_msun * n_sn * ESN / 1e51
+    e51 = star_msun * chabrier_sn_per_msun() * ESN / 1e51
     (tmp_path / "on").mkdir()
     (tmp_path / "off").mkdir()
     params, pos, star, m_gas, u0 = _scene(tmp_path / "on", True, star_msun, 1.2, DT_MYR)
-    # ambient state at the star: kernel sums over the 32 nearest (the lattice does not move)
-    tree = cKDTree(pos, boxsize=BOX)
-    dist, idx = tree.query(star, k=NGB + 1)
-    h = dist[NGB]
-    from gadgetpy.params import loader
-    from gadgetpy.sph.module import choose_kernel
-
-    kid = choose_kernel(loader.load(params))
-    w = kernel_values(kid, dist[:NGB] / h)[0] / h**3
-    rho_star = float(np.sum(m_gas * w)) * units.density  # g cm^-3
-    pressure = (5.0 / 3.0 - 1.0) * float(np.sum(m_gas * u0 * w)) * units.density * units.specific_energy
-    n0, p04 = rho_star / PROTONMASS, pressure / BOLTZMANN / 1e4
-    r_e = 10**1.74 * e51**0.32 * n0**-0.16 * p04**-0.20 * 3.085678e18 / units.length  # code (kpc)
-    t_e = 10**5.92 * e51**0.31 * n0**0.27 * p04**-0.64 * SEC_PER_YEAR / units.time
-    inside = idx[:NGB][dist[:NGB] < r_e]
-    print(f"E51 {e51:.3f}, n0 {n0:.3f} cm^-3, P04 {p04:.3f}: R_E {r_e * 1e3:.2f} pc (h {h * 1e3:.2f} pc, "
-          f"{len(inside)} of {NGB} inside), t_E {t_e / bwbox.MYR:.4f} Myr")
-    assert 0 < len(inside) < NGB
-    assert np.min(np.abs(dist[:NGB] / r_e - 1.0)) > 0.01  # no neighbour on the edge of R_E
+    _, t_e, inside = _expected(params, pos, star, m_gas, u0, e51)
+    t_e /= units.time
 
     sim, module, hist = _run_recording(params)
     assert module.stats["events"] == 1
@@ -183,3 +207,29 @@ def test_blastwave_neighbours_do_not_cool_until_t_e_then_cool(tmp_path):
     assert module_off.stats["shutoffs"] == 0 and np.all(hist_off[-1][2] < 0)
     assert hist_off[-1][0] < t_event + t_e
     assert np.all(hist_off[-1][1][inside] < 0.5 * hist_off[0][1][inside])
+
+
+def test_comoving_run_converts_lengths_times_and_energies(tmp_path):
+    """The same event at a = 0.5 of an Einstein-de Sitter run with h = 0.7 (comoving kpc/h, 1e10
+    Msun/h): the neighbours switched off are those within the physical R_E, and CoolingShutoffTime
+    is the scale factor t_E after the event, a_end = (a_ev^1.5 + 1.5 H0 t_E)^(2/3) (EdS), to one
+    tick of the timeline in ln a; the ambient state is the ICs' expanded adiabatically to a_ev
+    (rho ~ a^-3, P ~ a^-5: the lattice gas at 5000 K neither cools nor moves); the star's
+    SNIIEnergyReleased, in 1e10 Msun/h (km/s)^2, is E h."""
+    a0, h = 0.5, 0.7
+    e51 = 300.0 * chabrier_sn_per_msun() * ESN / 1e51
+    params, pos, star, m_gas, u0 = _scene(tmp_path, True, 300.0, 0.2, DT_MYR, comoving=(a0, h))
+    sim, module, hist = _run_recording(params)
+    assert module.stats["events"] == 1
+    a_ev = hist[0][0]
+    _, t_e, inside = _expected(params, pos, star, m_gas, u0, e51, expansion=a0 / a_ev)
+    assert np.array_equal(np.sort(np.flatnonzero(hist[0][2] >= 0)), np.sort(inside))
+    snap, header = bwbox.read(sorted((tmp_path / "out").glob("snapshot_*.hdf5"))[-1])
+    assert header["Time"] > a_ev
+    cst = snap["PartType0/CoolingShutoffTime"]
+    a_end = (a_ev**1.5 + 1.5 * HUBBLE * h * t_e) ** (2.0 / 3.0)
+    assert np.all(np.abs(np.log(cst[inside] / a_end)) <= sim.integrator.timeline.interval * (1 + 1e-6))
+    assert np.all(cst[np.setdiff1d(np.arange(len(cst)), inside)] == -1.0)
+    released = snap["PartType4/SNIIEnergyReleased"]  # 1e10 Msun/h (km/s)^2: E h
+    units = bwbox.UNITS
+    assert np.isclose(released[0] / h * units.mass * units.specific_energy, e51 * 1e51, rtol=1e-9)
