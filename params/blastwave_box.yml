@@ -13,7 +13,7 @@ InitCondFile: blastwave_box_ics.hdf5
 InitCondGenerator: "lattice --n 16 --box 1 --type 0 --density 0.013003527364643334 --u 101.64401415770152 --velocity-dispersion 5"
 OutputDir: output_blastwave_box
 TimeBegin: 0.0
-TimeMax: 0.0409                     # 40 Myr
+TimeMax: 0.04092                    # 40 Myr (4 TimeBetSnapshot: outputs on powers of two of the timeline)
 TimeBetSnapshot: 0.01023            # 10 Myr
 TimeBetStatistics: 0.001023         # energy.txt every Myr
 MaxSizeTimestep: 0.001023           # 1 Myr

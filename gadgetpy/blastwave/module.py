@@ -104,34 +104,51 @@ class BlastwaveModule(Module):
         z = p.metallicity[p.offsets[4] + stars]
         return p.mass[p.offsets[4] + stars] * self.e_sn * self.supernova.fraction_released(age, z)
 
-    def _neighbours(self, sim, targets, guess):
-        """The search around ``targets`` (global indices) that holds at least ngb + 1 gas particles
-        of each (or all gas); returns (nb, h) with h the distance of the (ngb+1)-th nearest."""
+    @staticmethod
+    def _grouped_search(sim, targets, radius):
+        """The neighbour service searches every target of a call out to the largest radius of the
+        call: one call per power-of-two class of the radius (the classes of all ranks, each a
+        collective call) keeps the candidate pairs near each target's own. Yields (positions in
+        ``targets``, Neighbours)."""
+        comm = sim.comm
+        with np.errstate(divide="ignore"):  # classes below 2^-64 of the code length are one
+            cls = np.floor(np.log2(np.maximum(radius, 2.0**-64))).astype(np.int64)
+        lo = int(comm.min(int(cls.min()) if len(cls) else 1 << 40))
+        hi = int(comm.max(int(cls.max()) if len(cls) else -(1 << 40)))
+        for c in range(lo, hi + 1) if lo <= hi else ():
+            sel = np.flatnonzero(cls == c)
+            if not comm.max(len(sel)):
+                continue
+            yield sel, sim.neighbours.search(targets[sel], radius[sel], source_type=0, fields=("mass", "u"))
+
+    def _smoothing_lengths(self, sim, targets, guess):
+        """h of each target (global indices): the distance of its (ngb+1)-th nearest gas particle
+        (twice the farthest when there is no more gas than ngb), found by searching from ``guess``
+        and doubling the radius of those with too few until each has more. Collective."""
         comm = sim.comm
         n_gas = int(comm.sum(int(sim.particles.npart[0])))
         k = min(self.ngb, n_gas)
+        h = np.zeros(len(targets))
         radius = guess.copy()
-        while True:
-            nb = sim.neighbours.search(targets, radius, source_type=0, fields=("mass", "u"))
-            count = nb.count()
-            done = (count > k) | (count >= n_gas)
-            if not comm.max(int(not done.all())):
-                break
-            radius = np.where(done, radius, 2.0 * radius)
-        order = np.lexsort((nb.r, nb.pair_target))
-        r_sorted = nb.r[order]
-        h = np.empty(len(targets))
-        more = count > k
-        h[more] = r_sorted[nb.offsets[:-1][more] + k]
-        if (~more).any():  # all the gas is within reach (count >= 1): every particle in the kernel
-            h[~more] = 2.0 * r_sorted[nb.offsets[1:][~more] - 1]
-        return nb, h
+        pending = np.arange(len(targets))
+        while comm.max(len(pending)):
+            left = []
+            for sel, nb in self._grouped_search(sim, targets[pending], radius[pending]):
+                count = nb.count()
+                r_sorted = nb.r[np.lexsort((nb.r, nb.pair_target))]
+                more, everything = count > k, (count <= k) & (count >= n_gas)
+                h[pending[sel[more]]] = r_sorted[nb.offsets[:-1][more] + k]
+                h[pending[sel[everything]]] = 2.0 * r_sorted[nb.offsets[1:][everything] - 1]
+                left.append(pending[sel[~(more | everything)]])
+            pending = np.concatenate(left) if left else np.zeros(0, dtype=np.int64)
+            radius[pending] *= 2.0
+        return h
 
     # ------------------------------------------------------------------ the step
     def subgrid(self, sim, active, interval):
         from gadgetpy.sph.kernels import kernel_values
 
-        p, hydro, comm, units = sim.particles, sim.hydro, sim.comm, sim.units
+        p, hydro, comm = sim.particles, sim.hydro, sim.comm
         stars = active.of_type(4)
         energy = self.released_by_now(sim, stars) if len(stars) else np.zeros(0)
         de = energy - p.bw_energy_released[stars]
@@ -143,32 +160,41 @@ class BlastwaveModule(Module):
         ng = int(p.npart[0])
         typical = comm.max(float(np.median(p.hsml[:ng])) if ng else 0.0)  # first guess of new stars
         guess = np.where(p.bw_radius[stars] > 0, 1.1 * p.bw_radius[stars], typical if typical > 0 else 1.0)
-        nb, h = self._neighbours(sim, targets, guess)
-        hp = h[nb.pair_target]
-        w = kernel_values(self.kid, np.ascontiguousarray(np.minimum(nb.r / hp, 1.0)))[0] / hp**3
-        w = np.where(nb.r < hp, w, 0.0)
-        mass = nb.values["mass"][nb.source]
-        mw = mass * w
-        norm = nb.gather(mw)
-        ok = norm > 0  # a star whose kernel holds no gas keeps its energy for later
-        share = np.where(ok[nb.pair_target], mw / np.where(norm > 0, norm, 1.0)[nb.pair_target], 0.0)
-        gained = nb.scatter_add(share * de[nb.pair_target])[p.offsets[0]:p.offsets[0] + ng]
+        h = self._smoothing_lengths(sim, targets, guess)
+        p.bw_radius[stars] = h
+        gained = np.zeros(ng)
+        shutoff = np.full(ng, NO_KEY, dtype=np.uint64)
+        ok = np.zeros(len(stars), dtype=np.bool_)
+        for sel, nb in self._grouped_search(sim, targets, h):  # the pairs r < h of each star
+            hp = h[sel][nb.pair_target]
+            w = kernel_values(self.kid, np.ascontiguousarray(nb.r / hp))[0] / hp**3
+            mass = nb.values["mass"][nb.source]
+            mw = mass * w
+            norm = nb.gather(mw)
+            ok[sel] = norm > 0  # a star whose kernel holds no gas keeps its energy for later
+            share = np.where(ok[sel][nb.pair_target], mw / np.where(norm > 0, norm, 1.0)[nb.pair_target], 0.0)
+            gained += nb.scatter_add(share * de[sel][nb.pair_target])[p.offsets[0]:p.offsets[0] + ng]
+            if self.turn_off:
+                keys = self._shutoff_keys(sim, nb, w, mass, norm, de[sel], ok[sel])
+                np.minimum(shutoff, nb.scatter_min(keys)[p.offsets[0]:p.offsets[0] + ng], out=shutoff)
         heated = np.flatnonzero(gained > 0)
         if len(heated):
             hydro.set_u(heated, hydro.u(heated) + gained[heated] / p.mass[p.offsets[0] + heated])
         p.bw_energy_released[stars[ok]] = energy[ok]
-        p.bw_radius[stars] = h
         self.stats["events"] += int(ok.sum())
         self.stats["energy"] += float(de[ok].sum())
-        if self.turn_off:
-            self._switch_off_cooling(sim, nb, w, mass, norm, de, ok)
+        hit = np.flatnonzero(shutoff != NO_KEY)
+        if len(hit):  # the latest end wins (scatter_min of the complement), also against earlier ones
+            end = (NO_KEY - shutoff[hit]).astype(np.int64)
+            hydro.set_no_cooling_until(hit, np.maximum(p.sph_no_cooling_until[hit], end))
+            self.stats["shutoffs"] += len(hit)
 
-    def _switch_off_cooling(self, sim, nb, w, mass, norm, de, ok):
-        """S06 eqs. 9-10 at each star; the gas within R_E gets no cooling until now + t_E (the
-        latest end where several stars reach it)."""
+    def _shutoff_keys(self, sim, nb, w, mass, norm, de, ok):
+        """S06 eqs. 9-10 at each star of ``nb``: per pair the key NO_KEY - (end tick) where the gas
+        lies within R_E (NO_KEY elsewhere), for scatter_min: the smallest key is the latest end."""
         from gadgetpy.blastwave.model import blast_radius_pc, shutoff_time_yr
 
-        p, units, hydro = sim.particles, sim.units, sim.hydro
+        units = sim.units
         a = float(sim.time.a) if self.comoving else 1.0
         to_cgs = units.density * self.h**2 / a**3
         rho = norm * to_cgs  # g cm^-3
@@ -177,22 +203,14 @@ class BlastwaveModule(Module):
         use = ok & (rho > 0) & (pressure > 0)
         r_e = np.zeros(len(de))
         t_e = np.zeros(len(de))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            n0, p04 = rho[use] / PROTONMASS, pressure[use] / BOLTZMANN / 1e4
-            r_e[use] = blast_radius_pc(e51[use], n0, p04) * PARSEC / (units.length / self.h) / a  # code, comoving
-            t_e[use] = shutoff_time_yr(e51[use], n0, p04) * SEC_PER_YEAR / (units.time / self.h)
+        n0, p04 = rho[use] / PROTONMASS, pressure[use] / BOLTZMANN / 1e4
+        r_e[use] = blast_radius_pc(e51[use], n0, p04) * PARSEC / (units.length / self.h) / a  # code, comoving
+        t_e[use] = shutoff_time_yr(e51[use], n0, p04) * SEC_PER_YEAR / (units.time / self.h)
         until = np.full(len(de), sim.ti, dtype=np.int64)
         if use.any():
             until[use] = np.maximum(sim.integrator.ticks_after(np.full(int(use.sum()), sim.ti), t_e[use]), sim.ti + 1)
         inside = use[nb.pair_target] & (nb.r < r_e[nb.pair_target]) & (w > 0)
-        keys = np.where(inside, NO_KEY - until[nb.pair_target].astype(np.uint64), NO_KEY)
-        ng = int(p.npart[0])
-        got = nb.scatter_min(keys)[p.offsets[0]:p.offsets[0] + ng]
-        hit = np.flatnonzero(got != NO_KEY)
-        if len(hit):
-            end = (NO_KEY - got[hit]).astype(np.int64)
-            hydro.set_no_cooling_until(hit, np.maximum(p.sph_no_cooling_until[hit], end))
-            self.stats["shutoffs"] += len(hit)
+        return np.where(inside, NO_KEY - until[nb.pair_target].astype(np.uint64), NO_KEY)
 
     def before_snapshot(self, sim):
         p = sim.particles
