@@ -87,6 +87,9 @@ class StarFormationModule(Module):
         self.stats = {"spawned": 0, "converted": 0, "mass_formed": 0.0, "winds": 0, "wind_mass": 0.0,
                       "recoupled": 0, "left_regime": 0}
         self._recoupled = None
+        self.total_formed = 0.0  # this rank's stellar and wind mass since the start (sfr.txt; restart state)
+        self.total_wind = 0.0
+        self.log = None
         # the name keys the run's timings: fixed here (the threshold is known after setup)
         self.name = (f"star formation (Springel & Hernquist 2003 multiphase model, GENERATIONS {self.generations})"
                      if self.multiphase else f"star formation (rate {self.efficiency:g} rho / t_ff, GENERATIONS "
@@ -103,6 +106,7 @@ class StarFormationModule(Module):
         p.allocate("sf_rate")
         ft = p.allocate("sf_formation_time")
         p.allocate("metallicity")
+        self.log = self._open_log(sim, resumed)
         if not resumed:
             ft[ft < 0] = 0.0  # stars of the ICs without a StellarFormationTime: 0 (GADGET's 'unknown')
         self.cooling = next((m for m in sim.modules if m.id == "cooling"), None)
@@ -156,8 +160,44 @@ class StarFormationModule(Module):
 
     def subgrid(self, sim, active, interval):
         self._recoupled = self._recouple(sim, active) if self.winds else None
+        formed, wind = self.stats["mass_formed"], self.stats["wind_mass"]
         self._step(sim, active, interval)
         self._recoupled = None
+        self._log_step(sim, self.stats["mass_formed"] - formed, self.stats["wind_mass"] - wind)
+
+    # ------------------------------------------------------------------ sfr.txt (GADGET-3's log, per step)
+    SFR_LOG_HEADER = ("# gadgetpy star formation log (sfr.txt), one line per step: time, total StarFormationRate of "
+                      "the gas [Msun/yr], stellar mass formed in the step, wind mass launched in the step, both "
+                      "summed since the start [code mass units]\n# time sfr_msun_per_yr mass_formed mass_wind "
+                      "total_mass_formed total_mass_wind\n")
+
+    def _open_log(self, sim, resumed):
+        import os
+
+        out = getattr(sim, "output_dir", None)
+        if out is None or not sim.comm.is_root:
+            return None
+        log = open(os.path.join(out, "sfr.txt"), "a" if resumed else "w", buffering=1)
+        if not resumed:
+            log.write(self.SFR_LOG_HEADER)
+        return log
+
+    def _log_step(self, sim, formed, wind):
+        """A line of sfr.txt (collective: every rank calls it; rank 0 writes)."""
+        self.total_formed += formed
+        self.total_wind += wind
+        p = sim.particles
+        sfr = float(np.sum(p.sf_rate)) if p.npart[0] else 0.0
+        s = sim.comm.sum(np.array([sfr, formed, wind, self.total_formed, self.total_wind], dtype=np.float64))
+        if self.log is not None:
+            self.log.write(f"{self._now(sim):.10g} " + " ".join(f"{x:.10g}" for x in s) + "\n")
+
+    def restart_state(self):
+        return {"total_mass_formed": self.total_formed, "total_mass_wind": self.total_wind}
+
+    def restore_state(self, state):
+        self.total_formed = float(state["total_mass_formed"])
+        self.total_wind = float(state["total_mass_wind"])
 
     def _step(self, sim, active, interval):
         gas = active.of_type(0)
