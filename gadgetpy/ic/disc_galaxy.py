@@ -30,6 +30,9 @@ Velocities (MakeDisk's Jeans moments, SDH05 sect. 2.3; Springel & White 1999):
 - halo and bulge: isotropic Gaussians of the spherical Jeans dispersion
   sigma^2(r) = (1 / rho) int_r^rmax rho G M_tot(<r') / r'^2 dr' in the total enclosed mass (the
   discs counted as spheres of their cylindrical enclosed mass), capped below 0.95 v_esc.
+- the mean rotation of stars and gas uses the radial pull at the particle's height, R |F_R(R, z)|
+  (the discs' from the same quadrature, each mode damped by int rho(z') e^(-k|z - z'|) dz' / Sigma):
+  the midplane v_c at |z| ~ z0 overestimates it by ~5% and set the whole disc breathing.
 - stellar disc: sigma_z^2(R, z) = (1 / rho) int_z^inf rho g_z dz' (vertical Jeans equation in the
   field above), sigma_R = f sigma_z (f: --radial-dispersion-factor, or chosen so that the Toomre
   Q = sigma_R kappa / (3.36 G Sigma_*) has its minimum over [0.5, 5] R_d at --toomre-q),
@@ -122,6 +125,7 @@ class DiscModel:
         self.cs2 = BOLTZMANN * self.gas_temperature / (self.mu * PROTONMASS) / UNIT_VELOCITY**2  # isothermal c_s^2
         self._grid = None
         self._disc_table = None
+        self._rz_table = None
 
     # ------------------------------------------------------------------ the model's mass and forces
     def sigma_star(self, R):
@@ -169,6 +173,28 @@ class DiscModel:
         Rc = np.clip(R, lo, hi)
         inner = spline(np.log(Rc)) * R**2
         return np.where(R > hi, self.G * (self.m_star + self.m_gas) / np.maximum(R, 1e-300), inner)
+
+    def vc2_rz(self, R, z):
+        """R |F_R(R, z)|, the radial pull at height z (MakeDisk's potential derivatives on an (R, z) grid):
+        spheres exact, G M(<r) R^2 / r^3; the discs from the same Hankel quadrature with each mode
+        damped by int rho(z') / Sigma e^(-k |z - z'|) dz' (sech^2 layer for the stars, thin gas),
+        tabulated on (ln R, |z|) and interpolated bilinearly; beyond the table the midplane value."""
+        R = np.asarray(R, dtype=np.float64)
+        z = np.abs(np.asarray(z, dtype=np.float64))
+        r = np.sqrt(R * R + z * z)
+        sph = self.G * self.spheres_mass(r) * R * R / np.maximum(r, 1e-300)**3
+        if self._rz_table is None:
+            lnR = np.linspace(np.log(1e-2 * self.rd), np.log(1.2 * self.rmax_disc), 90)
+            zt = np.linspace(0.0, 6.0 * self.z0, 25)
+            Rt = np.exp(lnR)
+            v = exponential_disc_vc2_rz(Rt, zt, self.m_star, self.rd, self.z0, self.G)
+            if self.m_gas > 0:
+                v = v + exponential_disc_vc2_rz(Rt, zt, self.m_gas, self.rg, 0.0, self.G)
+            self._rz_table = RegularGridInterpolator((lnR, zt), v, bounds_error=False, fill_value=None)
+        lnr = np.clip(np.log(np.maximum(R, 1e-300)), self._rz_table.grid[0][0], self._rz_table.grid[0][-1])
+        zc = np.clip(z, 0.0, self._rz_table.grid[1][-1])
+        disc = self._rz_table(np.column_stack((lnr.ravel(), zc.ravel()))).reshape(R.shape)
+        return sph + disc
 
     def kappa2_omega2(self, R):
         """(kappa^2, Omega^2): kappa^2 = R^-3 d(R^2 v_c^2) / dR, numerically on log R."""
@@ -340,6 +366,34 @@ def exponential_disc_vc2(R, mass, rd, z0, G=G_KPC):
     return 2 * np.pi * G * sigma0 * rd**2 * out * R
 
 
+def exponential_disc_vc2_rz(R, z, mass, rd, z0, G=G_KPC):
+    """R |F_R(R, z)| of an exponential disc (sech^2(z / z0) / (2 z0) layer, z0 = 0: thin) on the grid
+    R x z: the quadrature of exponential_disc_vc2 with the damping int rho(z') / Sigma e^(-k |z - z'|) dz'."""
+    R = np.atleast_1d(np.asarray(R, dtype=np.float64))
+    z = np.atleast_1d(np.asarray(z, dtype=np.float64))
+    k = _K_GRID / rd
+    kc = _K_COARSE[::4] / rd
+    if z0 > 0:
+        zp = np.linspace(-20.0, 20.0, 801) * z0
+        w = 1.0 / np.cosh(zp / z0)**2 / (2 * z0) * (zp[1] - zp[0])
+        damp_c = np.empty((len(kc), len(z)))
+        for j, zz in enumerate(z):
+            damp_c[:, j] = np.exp(-np.outer(kc, np.abs(zz - zp))) @ w
+        damp = np.column_stack([np.interp(np.log(k), np.log(kc), damp_c[:, j]) for j in range(len(z))])
+    else:
+        damp = np.exp(-np.outer(k, z))
+    sigma0 = mass / (2 * np.pi * rd**2)
+    base = k * k / (1.0 + (k * rd)**2)**1.5  # k dk = k^2 d ln k
+    wk = np.empty(len(k))  # trapezoid weights in ln k
+    dlnk = np.diff(np.log(k))
+    wk[0], wk[-1] = 0.5 * dlnk[0], 0.5 * dlnk[-1]
+    wk[1:-1] = 0.5 * (dlnk[1:] + dlnk[:-1])
+    out = np.empty((len(R), len(z)))
+    for i in range(0, len(R), 16):
+        out[i:i + 16] = special.j1(np.outer(R[i:i + 16], k)) @ (damp * (base * wk)[:, None])
+    return 2 * np.pi * G * sigma0 * rd**2 * out * R[:, None]
+
+
 # ---------------------------------------------------------------------------- sampling
 def _sample_sphere(rng, model, which, n):
     """Positions and velocities of a Hernquist sphere (halo or bulge): radii by the inverse of
@@ -384,7 +438,7 @@ def _sample_stellar_disc(rng, model, n):
     sigz2 = model._interp("sigz2", R, z)
     sigR2 = f * f * sigz2
     k2, o2 = model.kappa2_omega2(R)
-    vc2 = model.vc2(R)
+    vc2 = model.vc2_rz(R, z)  # the radial pull at the particle's height (MakeDisk's grid of forces)
     # d ln(rho sigma_R^2) / d ln R at fixed z: -R / R_d + d ln sigma_z^2 / d ln R (on the grid)
     eps = 1e-3
     lnsig_hi = np.log(np.maximum(model._interp("sigz2", R * (1 + eps), z), 1e-300))
@@ -422,7 +476,7 @@ def _sample_gas_disc(rng, model, n):
     eps = 1e-3
     dlnrho = (model._interp("rho_g", R * (1 + eps), z, log=True) - model._interp("rho_g", R * (1 - eps), z, log=True)) \
         / (np.log1p(eps) - np.log1p(-eps))
-    vphi = np.sqrt(np.maximum(model.vc2(R) + model.cs2 * dlnrho, 0.0))
+    vphi = np.sqrt(np.maximum(model.vc2_rz(R, z) + model.cs2 * dlnrho, 0.0))
     pos = np.column_stack((xy, z))
     vel = np.column_stack((-vphi * np.sin(phi), vphi * np.cos(phi), np.zeros(n)))
     return pos, vel

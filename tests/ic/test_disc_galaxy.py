@@ -74,22 +74,27 @@ def test_component_masses_and_sizes_are_recovered(model, galaxy):
         assert abs(np.median(r) - rmed) < 4 * err, (t, np.median(r), rmed, err)
 
 
-def test_rotation_curve_of_the_particles_is_the_models_circular_velocity(model, galaxy):
-    """v_c = sqrt(R |a_R|) of massless probes in the midplane (32 azimuths per radius, gadgetpy's
-    tree gravity of all particles) against the model's sqrt(vc2(R)): the monopole's shot noise,
-    sum_c f_c^2 (1 - F_c) / N_c(<R) in v_c^2 (f_c: component c's share of v_c^2, F_c = N_c(<R) / N_c,
-    binomial counts), halved for v_c, plus the tree's relative force error (ErrTolForceAcc 0.005)."""
+@pytest.mark.parametrize("height", [0.0, 0.7])
+def test_rotation_curve_of_the_particles_is_the_models_circular_velocity(model, galaxy, height):
+    """v_c = sqrt(R |a_R|) of massless probes at height z (32 azimuths per radius, gadgetpy's tree
+    gravity of all particles) against the model's: sqrt(vc2(R)) in the midplane, sqrt(vc2_rz(R, z))
+    at z = z0 (what the disc's rotation is set from, 3 - 7% below the midplane's at 2 - 4 kpc). Bound:
+    the monopole's shot noise, sum_c f_c^2 (1 - F_c) / N_c(<R) in v_c^2 (f_c: component c's share of
+    v_c^2, F_c = N_c(<R) / N_c, binomial counts), halved for v_c, times 4, plus the tree's relative
+    force error (ErrTolForceAcc 0.005)."""
     from gadgetpy.gravity import accelerations
 
     radii = np.array([2.0, 4.0, 7.0, 10.0, 15.0])
     az = np.linspace(0, 2 * np.pi, 32, endpoint=False)
-    probes = np.array([[r * np.cos(a), r * np.sin(a), 0.0] for r in radii for a in az])
+    probes = np.array([[r * np.cos(a), r * np.sin(a), height] for r in radii for a in az])
     pos = np.concatenate([galaxy[t]["Coordinates"] for t in sorted(galaxy)] + [probes])
     mass = np.concatenate([galaxy[t]["Masses"] for t in sorted(galaxy)] + [np.zeros(len(probes))])
     acc = accelerations(pos, mass, 0.05, G=model.G, errtol=0.005)[-len(probes):]
     aR = -(acc[:, 0] * probes[:, 0] + acc[:, 1] * probes[:, 1]) / np.hypot(probes[:, 0], probes[:, 1])
     vc_particles = np.sqrt((aR * np.repeat(radii, len(az))).reshape(len(radii), -1).mean(axis=1))
-    vc_model = np.sqrt(model.vc2(radii))
+    vc_model = np.sqrt(model.vc2(radii) if height == 0 else model.vc2_rz(radii, np.full(len(radii), height)))
+    if height > 0:
+        assert np.all(vc_model[:2] < 0.985 * np.sqrt(model.vc2(radii[:2])))  # the height matters here
     for i, R in enumerate(radii):
         var = 0.0
         total = model.vc2(R)
