@@ -12,9 +12,25 @@ numba's threads; a shared machine's load inflates it much less than the wall tim
 compile is timed apart (first call).
 
     python scripts/bench_cooling.py [--n 100000] [--repeats 5]
+
+--run: the module's share of a step in a run (the issue's measure): the cooling box with SPH
+(params/cooling_box.yml on a 32^3 lattice, 64 neighbours; n_H = 1 cm^-3 from 1e6 K, no
+background, steps of t_cool(1e6 K) / 141, 32 all-active steps to t = 6e-4), run in this process
+with one numba thread after a warm-up run; per repeat the seconds of each part (sim.timings, the
+parts of cpu.txt) and the cooling share = cooling / whole run, medians of repeats. With --perf,
+the same run as `gadgetpy run` under `perf stat -e instructions:u` with COOLING on and off: the
+user-space instructions the module adds, over those of the run with it (a count the machine's
+load does not move; the same lattice gives the same SPH work either way).
+
+    NUMBA_NUM_THREADS=1 python scripts/bench_cooling.py --run [--lattice 32] [--repeats 3] [--perf] [--tree DIR]
+
+(--tree: measure the gadgetpy of another checkout, e.g. an older commit, instead of the installed one.)
 """
 import argparse
 import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -27,7 +43,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=100000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--run", action="store_true", help="the share of a run's step instead (see above)")
+    ap.add_argument("--lattice", type=int, default=32, help="--run: particles per side (default 32)")
+    ap.add_argument("--perf", action="store_true", help="--run: count instructions with perf stat (on and off)")
+    ap.add_argument("--tree", default=None, help="--run: the repository root of the gadgetpy to measure")
     a = ap.parse_args()
+    if a.run:
+        if a.tree:
+            _use_tree(a.tree)
+        return run_share(a)
     units = Units(3.085678e21, 1.989e43, 1e5)
     rng = np.random.default_rng(13)
     n = a.n
@@ -65,6 +89,80 @@ def main():
                 lab = f"{f:6.0e}" if f != "eq" else "1e+03 from equilibrium"
                 print(f"| {'exact' if exact else 'table'} | {zsol:3.1f} | {lab} | {us:6.3f} | {uc:6.3f} | "
                       f"{tcomp:.2f} |", flush=True)
+
+
+_TREE_PRELUDE = ("import sys; sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in repr(f)]; "
+                 "sys.path.insert(0, {tree!r}); import runpy; sys.argv[0] = 'gadgetpy'; "
+                 "runpy.run_module('gadgetpy', run_name='__main__')")
+
+
+def _use_tree(tree):
+    """Import gadgetpy from ``tree`` (ahead of an editable install's finder)."""
+    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f)]
+    sys.path.insert(0, os.path.abspath(tree))
+    for name in [m for m in sys.modules if m == "gadgetpy" or m.startswith("gadgetpy.")]:
+        del sys.modules[name]
+
+
+def _scene(workdir, lattice, cooling=True):
+    import yaml
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(root, "params", "cooling_box.yml")) as f:
+        params = yaml.safe_load(f)
+    gen = params["InitCondGenerator"].replace("--n 16", f"--n {lattice}")
+    params.update(InitCondFile=os.path.join(workdir, "ics.hdf5"), OutputDir=os.path.join(workdir, "out"),
+                  InitCondGenerator=gen, DesNumNgb=64, MaxSizeTimestep=1.875e-5, TimeMax=6e-4,
+                  TimeBetSnapshot=6e-4, TimeBetStatistics=6e-4, COOLING=cooling, TimeLimitCPU=1e9)
+    path = os.path.join(workdir, f"p_{int(cooling)}.yml")
+    with open(path, "w") as f:
+        yaml.safe_dump(params, f)
+    return path
+
+
+def run_share(a):
+    import gadgetpy
+    from gadgetpy.simulation import Simulation
+
+    work = tempfile.mkdtemp(prefix="bench_cooling_")
+    path = _scene(work, a.lattice)
+    print(f"gadgetpy of {os.path.dirname(os.path.dirname(gadgetpy.__file__))}")
+    print(f"cooling box {a.lattice}^3 with SPH (64 neighbours), 32 steps; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} CPUs")
+    rows = []
+    for rep in range(a.repeats + 1):  # the first run loads the kernels (and makes the ICs)
+        c0 = time.process_time()
+        sim = Simulation.from_file(path, progress=False)
+        sim.run()
+        cpu = time.process_time() - c0
+        total = sim.wall_used()
+        t = sim.timings
+        if rep:
+            rows.append((total, cpu, t["cooling"], t["sph"], 0, sim.step))
+            print(f"# repeat {rep}: whole run {total:.2f} s wall ({cpu:.2f} s CPU), cooling {t['cooling']:.3f} s, "
+                  f"SPH {t['sph']:.3f} s, {sim.step} steps: cooling share {t['cooling'] / total:.4f}", flush=True)
+    r = np.array(rows)
+    med = np.median(r, axis=0)
+    n_updates = a.lattice**3 * med[5]
+    print(f"median of {a.repeats}: whole run {med[0]:.2f} s, cooling {med[2]:.3f} s ({1e6 * med[2] / n_updates:.2f} us "
+          f"per update), SPH {med[3]:.3f} s ({1e6 * med[3] / n_updates:.2f} us per particle-update); cooling share "
+          f"{np.median(r[:, 2] / r[:, 0]):.4f} of the run, {np.median(r[:, 2] / (r[:, 2] + r[:, 3])):.4f} of cooling + SPH")
+    if a.perf:
+        counts = {}
+        for cooling in (True, False):
+            p = _scene(work, a.lattice, cooling)
+            env = dict(os.environ, NUMBA_NUM_THREADS="1")
+            gadgetpy = ["-c", _TREE_PRELUDE.format(tree=os.path.abspath(a.tree))] if a.tree else ["-m", "gadgetpy"]
+            cmd = ["perf", "stat", "-x", ",", "-e", "instructions:u", "--", sys.executable, *gadgetpy, "run", p,
+                   "--quiet"]
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=work)
+            if r.returncode:
+                raise SystemExit(r.stderr)
+            counts[cooling] = [float(x.split(",")[0]) for x in r.stderr.splitlines() if "instructions" in x][0]
+        extra = counts[True] - counts[False]
+        print(f"perf: instructions:u with cooling {counts[True]:.4e}, without {counts[False]:.4e}: the module adds "
+              f"{extra:.4e}, {extra / counts[True]:.4f} of the run (incl. start-up: reading the tables, loading the "
+              f"kernels)")
 
 
 if __name__ == "__main__":

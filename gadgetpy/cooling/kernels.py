@@ -8,7 +8,8 @@ bracketed root finder that cannot fail (the electron abundance the equations ret
 the one put in, so [x, F(x)] always brackets the root). Energy update: backward Euler
 u_new = u_old + dt (Lambda_net(u_new) / rho + du_hydro), the root bracketed next to u_old by
 geometric steps (GADGET's scheme) and then refined by secant steps kept inside the bracket (Dekker's
-method, with regula falsi and bisection as fallbacks).
+method, with regula falsi and bisection as fallbacks), taken on Q(T) = ln u(T) - ln(u_old + dt f(T)),
+which has the roots and signs of the residual R but is nearly linear in ln T (see cool_one).
 
 Layout of the parameter vector ``par`` (see tables.CoolingTables.parameters):
 0 X, 1 y = n_He / n_H, 2 gamma, 3-5 Gamma_HI, Gamma_HeI, Gamma_HeII [s^-1],
@@ -34,7 +35,7 @@ TOL_X = 1e-11  # relative tolerance of the electron abundance
 TOL_LNT = 1e-12  # tolerance in ln T of the temperature at given u and of the implicit solve
 MAX_IT = 200
 FIRST_PROBE = 0.1  # largest first bracketing step in T (then factors BRACKET_FACTOR)
-SMALL_STEP = 1e-3  # |dt du/dt| / u below which the first bracket's secant root is taken
+TOL_CHANGE = 1e-4  # tolerance of the implicit solve: |R| below this fraction of the explicit change
 TOL_H = 1e-11  # |ln u(T) - ln u| at which the temperature of given u is accepted
 
 
@@ -320,6 +321,21 @@ def state_u(u, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
 
 
 @njit(cache=True)
+def _log_ratio(u, w):
+    """ln(u / w) for the implicit solve's Q; nan where the target w is not positive (R is used there)."""
+    return math.log(u / w) if w > 0.0 else math.nan
+
+
+@njit(cache=True)
+def _secant(t0, R0, Q0, t1, R1, Q1, fallback):
+    """Root of the line through (t0, Q0) and (t1, Q1), or through the R values where a Q is nan
+    (the fallback where the two values are equal)."""
+    if Q0 == Q0 and Q1 == Q1:
+        return t1 - Q1 * (t1 - t0) / (Q1 - Q0) if Q1 != Q0 else fallback
+    return t1 - R1 * (t1 - t0) / (R1 - R0) if R1 != R0 else fallback
+
+
+@njit(cache=True)
 def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg):
     """Backward-Euler energy update of one particle [cgs]. Returns (u_new, x, n_HI / n_H).
 
@@ -347,11 +363,13 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     sgn = 1.0 if f0 > 0.0 else -1.0
     tp = math.log(T0)
     Rp = (u0 - u_old - step) / u_old
+    Qp = _log_ratio(u0, u_old + step)
     r = min(FIRST_PROBE, 2.0 * abs(step) / u_old)
     t1 = tp + sgn * math.log(1.0 + r)
     xg = x
     found = False
     R1 = 0.0
+    Q1 = math.nan
     lu, lx, lh = u0, x, fH0  # state at the latest probe
     pu, px, ph = u0, x, fH0  # state at the probe before it (tp)
     for k in range(600):
@@ -367,46 +385,52 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
             if uf < u_floor:
                 Tf, uf, lamf, xf, fH0f = state_u(u_floor, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
                 uf = u_floor  # (state_u's u(T) equals it to 1e-11)
-            Rf = (uf - u_old - dt * (lamf / rho + du)) / u_old
+            wf = u_old + dt * (lamf / rho + du)
+            Rf = (uf - wf) / u_old
             if Rf >= 0.0:
                 return uf, xf, fH0f
             t1 = math.log(Tf)
             R1 = Rf
+            Q1 = _log_ratio(uf, wf)
             lu, lx, lh = uf, xf, fH0f
             found = True
             break
-        R1 = (s1[0] - u_old - dt * (s1[1] / rho + du)) / u_old
+        w1 = u_old + dt * (s1[1] / rho + du)
+        R1 = (s1[0] - w1) / u_old
+        Q1 = _log_ratio(s1[0], w1)
         if R1 == 0.0:
             return max(s1[0], u_floor), s1[2], s1[3]
         if (R1 > 0.0) != (Rp > 0.0):
-            if k == 0 and abs(step) <= SMALL_STEP * u_old:
-                # small step: the state at the secant root of the first bracket, without a further
-                # check of R there; its error relative to the change is ~ |t1 - tp| / 4 <= 5e-4
-                # (R'' ~ u dominates) and it lies inside the bracket, so never beyond equilibrium
-                tc = tp + Rp / (Rp - R1) * (t1 - tp)
-                sc = state_T(math.exp(tc), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, s1[2])
-                return max(sc[0], u_floor), sc[2], sc[3]
             found = True
             break
-        tp, Rp = t1, R1
+        tp, Rp, Qp = t1, R1, Q1
         t1 = t1 + sgn * math.log(BRACKET_FACTOR)
     if not found:  # no sign change within 1.1^600 of T_old: keep the last probe
         return max(lu, u_floor), lx, lh
     if R1 < Rp:
-        a, Ra, b, Rb = t1, R1, tp, Rp
+        a, Ra, Qa, b, Rb, Qb = t1, R1, Q1, tp, Rp, Qp
     else:
-        a, Ra, b, Rb = tp, Rp, t1, R1
+        a, Ra, Qa, b, Rb, Qb = tp, Rp, Qp, t1, R1, Q1
     # secant through the two points of smallest |R| (extrapolating when both lie on one side) while it
     # stays inside the bracket [a, b]; regula falsi on the bracket otherwise; bisection when the bracket
-    # has not halved in three steps (so it converges whatever R does)
-    tol_R = max(1e-6 * abs(step) / u_old, 1e-12)
+    # has not halved in three steps (so it converges whatever R does). The secant and regula falsi
+    # interpolate Q = ln(u / w), w = u_old + dt f (the target of u), where w > 0 at both points (else R):
+    # Q has R's roots and signs, and R'' ~ u (the e^(ln T) in u(T)) is gone from it, so on a bracket of
+    # width D the secant root errs by ~ |Q''| D^2 / 8 instead of ~ D^2 / 8 (350 times less for the
+    # cooling box's steps of t_cool / 141 at 1e6 K: one evaluation inside the bracket meets the
+    # tolerance instead of three). Tolerance: |R| < TOL_CHANGE min(|dt f_old|, |u - u_old|) / u_old,
+    # i.e. the result errs by < 1e-4 of its change (R' >= ~u on the way to a stable equilibrium), far
+    # below backward Euler's own first-order error (~ dt / (2 t_cool) of the change); a point beyond
+    # the equilibrium u_eq has |R| > |u_eq - u_old| / u_old and is not accepted unless u_eq lies
+    # within 1e-4 of that point's change from u_old.
+    tol_R = max(TOL_CHANGE * abs(step) / u_old, 1e-12)
     # the better bracket end is the answer if the bracket is already narrower than the tolerance
     best_R = min(abs(R1), abs(Rp))
     bu, bx, bf = (lu, lx, lh) if abs(R1) <= abs(Rp) else (pu, px, ph)
     if abs(R1) <= abs(Rp):
-        q0, Rq0, q1, Rq1 = tp, Rp, t1, R1  # second best, best
+        q0, Rq0, Qq0, q1, Rq1, Qq1 = tp, Rp, Qp, t1, R1, Q1  # second best, best
     else:
-        q0, Rq0, q1, Rq1 = t1, R1, tp, Rp
+        q0, Rq0, Qq0, q1, Rq1, Qq1 = t1, R1, Q1, tp, Rp, Qp
     w_ref = abs(b - a)
     slow = 0
     for it in range(MAX_IT):
@@ -417,27 +441,29 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
             slow = 0
             w_ref = 0.5 * abs(b - a)
         else:
-            tc = q1 - Rq1 * (q1 - q0) / (Rq1 - Rq0) if Rq1 != Rq0 else 0.5 * (a + b)
+            tc = _secant(q0, Rq0, Qq0, q1, Rq1, Qq1, 0.5 * (a + b))
             if not ((tc - a) * (tc - b) < 0.0):
-                tc = b - Rb * (b - a) / (Rb - Ra)
+                tc = _secant(b, Rb, Qb, a, Ra, Qa, 0.5 * (a + b))
                 if not ((tc - a) * (tc - b) < 0.0):
                     tc = 0.5 * (a + b)
         sc = state_T(math.exp(tc), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
         xg = sc[2]
-        Rc = (sc[0] - u_old - dt * (sc[1] / rho + du)) / u_old
+        wc = u_old + dt * (sc[1] / rho + du)
+        Rc = (sc[0] - wc) / u_old
+        Qc = _log_ratio(sc[0], wc)
         if abs(Rc) <= best_R:
             best_R = abs(Rc)
             bu, bx, bf = sc[0], sc[2], sc[3]
-        if Rc == 0.0 or best_R < tol_R:
+        if Rc == 0.0 or best_R < min(tol_R, max(TOL_CHANGE * abs(bu - u_old) / u_old, 1e-12)):
             break
         if abs(Rc) < abs(Rq1):
-            q0, Rq0, q1, Rq1 = q1, Rq1, tc, Rc
+            q0, Rq0, Qq0, q1, Rq1, Qq1 = q1, Rq1, Qq1, tc, Rc, Qc
         elif abs(Rc) < abs(Rq0):
-            q0, Rq0 = tc, Rc
+            q0, Rq0, Qq0 = tc, Rc, Qc
         if Rc < 0.0:
-            a, Ra = tc, Rc
+            a, Ra, Qa = tc, Rc, Qc
         else:
-            b, Rb = tc, Rc
+            b, Rb, Qb = tc, Rc, Qc
         if abs(b - a) <= 0.5 * w_ref:
             w_ref = abs(b - a)
             slow = 0
