@@ -1,4 +1,4 @@
-"""The command line: gadgetpy run | ic | convert | info | params | fof | demo.
+"""The command line: gadgetpy run | ic | convert | info | params | fof | demo | compile.
 
 User mistakes (``gadgetpy.errors.UserError``) end as one line ``gadgetpy: error: ...`` and exit
 status 1, without a traceback; warnings print as ``gadgetpy: warning: ...``. A run stopped by a
@@ -276,6 +276,13 @@ def cmd_demo(args):
     return demo.run_demo(args.outdir, quiet=args.quiet)
 
 
+# ----------------------------------------------------------------------------------- compile
+def cmd_compile(args):
+    from gadgetpy import compile as compiler
+
+    return compiler.main(args)
+
+
 # ----------------------------------------------------------------------------------- main
 def build_parser(with_fof_options=True):
     parser = argparse.ArgumentParser(prog="gadgetpy", description="Gadget-style cosmological N-body + SPH code.")
@@ -333,6 +340,14 @@ def build_parser(with_fof_options=True):
                           description="Run the built-in demo scene end to end (nothing to download).")
     demo.add_argument("--outdir", default="gadgetpy_demo", help="directory for ICs and output (default gadgetpy_demo)")
     demo.add_argument("--quiet", action="store_true")
+
+    from gadgetpy import compile as compiler
+
+    comp = sub.add_parser("compile", help="fill numba's cache ahead of a batch job",
+                          description="Compile the numba kernels that runs of the parameter files use (each run "
+                                      "in miniature: its ICs subsampled, a few steps, in a temporary folder), or "
+                                      "with no file those of every module, so that the runs start at once.")
+    compiler.add_arguments(comp)
     return parser
 
 
@@ -341,7 +356,7 @@ def main(argv=None):
     warnings.showwarning = _warning_line
     if failure.multi_rank():  # any error, on any rank, stops every rank (parallel/failure.py)
         threads.one_thread_per_rank()  # unless NUMBA_NUM_THREADS says otherwise
-        if argv[:1] != ["run"]:  # ic, convert, info, fof, params, demo: one rank does the work
+        if argv[:1] not in (["run"], ["compile"]):  # ic, convert, info, fof, params, demo: one rank works
             return failure.run_on_every_rank(lambda: _on_rank_zero(argv))
         return failure.run_on_every_rank(lambda: _command(argv))
     try:
@@ -398,7 +413,7 @@ def _command(argv):
         parser.print_help()
         return 2
     return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
-            "demo": cmd_demo, "fof": cmd_fof}[args.command](args)
+            "demo": cmd_demo, "fof": cmd_fof, "compile": cmd_compile}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -426,6 +426,9 @@ class Simulation(Stepping, Outputs):
         self._write_parameter_files()
         self.info_log.write(f"wall-clock seconds at step {self.step}: {self.wall_used():.1f} in this job, "
                             f"{self.wall_used_total():.1f} in all jobs of the run\n")
+        compiled = getattr(self, "compile_clock", None)  # set by run(): numba's compile time in this job
+        if compiled is not None and compiled.summary():
+            self.info_log.write(compiled.summary() + "\n")
 
 
 
@@ -439,7 +442,12 @@ def _ic_exists(path):
 
 
 def run(paramfile, config=None, restart_run=False, max_steps=None, progress=True):
-    with warnings.catch_warnings():
-        sim = Simulation(loader.load(paramfile, config), restart_run=restart_run, max_steps=max_steps,
-                         progress=progress)
-    return sim.run()
+    from gadgetpy.compile import CompileClock
+
+    # numba's compile time (a first run on a machine) shown while it compiles, and in info.txt
+    with CompileClock(announce=progress and world().is_root) as clock:
+        with warnings.catch_warnings():
+            sim = Simulation(loader.load(paramfile, config), restart_run=restart_run, max_steps=max_steps,
+                             progress=progress)
+        sim.compile_clock = clock
+        return sim.run()
