@@ -71,6 +71,7 @@ class ModuleSpec:
     order: int  # call order within a step (gravity 10, SPH 20, cooling 30, star formation 40, ...)
     condition: object = None  # optional extra condition f(params, npart_total) -> bool
     doc: str = ""
+    condition_doc: str = ""  # the condition in words, for the run's module table ("the ICs hold gas")
 
     def is_on(self, params, npart):
         if not params[self.switch]:

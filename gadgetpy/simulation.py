@@ -34,7 +34,7 @@ import warnings
 import numpy as np
 
 from gadgetpy.errors import Interrupted, ParameterError, UserError
-from gadgetpy import modules as modulereg
+from gadgetpy import module_report, modules as modulereg
 from gadgetpy.integrator import ActiveSet, Integrator
 from gadgetpy.io import formats, restart
 from gadgetpy.io.ics import load_particles
@@ -240,12 +240,7 @@ class Simulation(Stepping, Outputs):
 
     def _module_table(self):
         """What the run models: each module that is on and the key that switched it on."""
-        lines = ["gadgetpy: modules on (id, switched on by, scheme):\n"]
-        for module in self.modules:
-            lines.append(f"  {module.id:<14s} {module.switched_by:<18s} {module.name}\n")
-        if not self.modules:
-            lines.append("  none: the particles move ballistically\n")
-        return "".join(lines)
+        return module_report.modules_table(self)
 
     def _kernels_cached(self):
         """Whether numba's cache (``__pycache__`` beside the sources) holds kernels of every module
@@ -326,6 +321,7 @@ class Simulation(Stepping, Outputs):
             self.last_statistics_ti = self.ti
         last_restart = now()
         steps_this_run = 0
+        self.particle_updates = 0  # active particle-steps of this job (the cost table's rate)
         reporter = Progress(self, lines=self.progress) if self.comm.is_root else None
         comm = self.comm
         status = "finished"
@@ -356,6 +352,7 @@ class Simulation(Stepping, Outputs):
                 self._half_kick_forward()
                 self.step += 1
                 steps_this_run += 1
+                self.particle_updates += nactive
             self._outputs_due()
             if self._statistics_due():
                 self._log_energy()
@@ -405,6 +402,7 @@ class Simulation(Stepping, Outputs):
             self.write_restart()
         if reporter:
             reporter.done(status)
+        self._report_cost()
         self.close()
         if status == "interrupted":
             comm.barrier()  # every rank's restart file is complete
@@ -418,6 +416,15 @@ class Simulation(Stepping, Outputs):
         restart.write_restart(self)
         self.timings["restart"] += wallclock.perf_counter() - t0
         self._write_run_files()
+
+    def _report_cost(self):
+        """The cost per module at the end of the job (stderr unless --quiet, and info.txt)."""
+        text = module_report.cost_table(self, self.particle_updates)
+        self.cost_table = text
+        if self.comm.is_root:
+            self.info_log.write(text)
+            if self.progress:
+                print(text, end="", file=sys.stderr)
 
     def _write_run_files(self):
         """cpu.txt and the parameter files, at every restart write and at the end: keys first read

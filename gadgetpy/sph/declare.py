@@ -5,7 +5,7 @@ from gadgetpy.fields import Field, register
 from gadgetpy.modules import ModuleSpec, register_module
 
 register_module(ModuleSpec("sph", "gadgetpy.sph.module:SPHModule", "HydrodynamicsOn", order=20,
-                           condition=lambda params, npart: npart[0] > 0,
+                           condition=lambda params, npart: npart[0] > 0, condition_doc="the ICs hold gas (type 0)",
                            doc="smoothed particle hydrodynamics of the gas (type 0)"))
 
 
