@@ -270,6 +270,12 @@ def cmd_fof(args):
 
 
 # ----------------------------------------------------------------------------------- demo
+def cmd_validate(args):
+    from gadgetpy import validate
+
+    return validate.main(args)
+
+
 def cmd_demo(args):
     from gadgetpy import demo
 
@@ -333,6 +339,14 @@ def build_parser(with_fof_options=True):
                           description="Run the built-in demo scene end to end (nothing to download).")
     demo.add_argument("--outdir", default="gadgetpy_demo", help="directory for ICs and output (default gadgetpy_demo)")
     demo.add_argument("--quiet", action="store_true")
+
+    val = sub.add_parser("validate", help="run the validation scenes against their references; write a report",
+                         description="Run the validation scenes at two or three resolutions each, compare them "
+                                     "with their analytic or published references and write a report (markdown "
+                                     "and PNG plots) into --out; exit status 1 when a check fails.")
+    from gadgetpy.validate import add_arguments as validate_arguments
+
+    validate_arguments(val)
     return parser
 
 
@@ -398,7 +412,7 @@ def _command(argv):
         parser.print_help()
         return 2
     return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
-            "demo": cmd_demo, "fof": cmd_fof}[args.command](args)
+            "demo": cmd_demo, "fof": cmd_fof, "validate": cmd_validate}[args.command](args)
 
 
 if __name__ == "__main__":

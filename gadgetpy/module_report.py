@@ -42,6 +42,10 @@ def modules_table(sim):
         lines.append("  none: the particles move ballistically\n")
     if off:
         lines.append(f"  off: {', '.join(off)}\n")
+    preset = getattr(params, "preset_keys", {})
+    if preset:
+        lines.append(f"  AccuracyPreset {params['AccuracyPreset']} set: "
+                     + ", ".join(f"{k} {v:g}" for k, v in preset.items()) + " (the file's own keys win)\n")
     return "".join(lines)
 
 

@@ -19,43 +19,20 @@ import glob
 import os
 import sys
 
-import h5py
-import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, ".."))
 
-import gadgetpy.gravity as gravity  # noqa: E402
+from gadgetpy.validate import metrics  # noqa: E402
 from verdict import refuse, report  # noqa: E402
 from gadgetpy.ic.plummer import HENON_A, crossing_time, lagrangian_radius  # noqa: E402
 
 FRACTIONS = (0.1, 0.5, 0.9)
 
 
-def read_snapshot(path):
-    with h5py.File(path, "r") as f:
-        g = f["PartType1"]
-        pos = g["Coordinates"][...].astype(np.float64)
-        vel = g["Velocities"][...].astype(np.float64)
-        if "Masses" in g:
-            m = g["Masses"][...].astype(np.float64)
-        else:
-            m = np.full(len(pos), float(f["Header"].attrs["MassTable"][1]))
-        t = float(f["Header"].attrs["Time"])
-    return t, pos, vel, m
-
-
-def lagrangian_radii(pos, m, fractions=FRACTIONS):
-    com = np.average(pos, axis=0, weights=m)
-    r = np.linalg.norm(pos - com, axis=1)
-    order = np.argsort(r)
-    cm = np.cumsum(m[order]) / m.sum()
-    return np.array([r[order][np.searchsorted(cm, f)] for f in fractions])
-
-
-def total_energy(pos, vel, m, eps, G):
-    _, pot = gravity.accelerations(pos, m, eps, G=G, errtol=0.001, potential=True)
-    return 0.5 * np.dot(m, (vel * vel).sum(axis=1)) + 0.5 * np.dot(m, pot)
+read_snapshot = metrics.read_collisionless  # the metric functions are shared with gadgetpy validate
+lagrangian_radii = metrics.lagrangian_radii
+total_energy = metrics.total_energy
 
 
 def run_settings(paramfile):

@@ -18,33 +18,13 @@ import math
 import os
 import sys
 
-import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from verdict import refuse, report  # noqa: E402
 
 
-def _read(path):
-    with h5py.File(path, "r") as f:
-        t = next(k for k in (0, 1) if f"PartType{k}" in f)
-        g = f[f"PartType{t}"]
-        order = np.argsort(g["ParticleIDs"][...])
-        units = [float(f["Parameters"].attrs[k]) for k in ("UnitLength_in_cm", "UnitMass_in_g",
-                                                           "UnitVelocity_in_cm_per_s")]
-        return (float(f["Header"].attrs["Time"]), float(f["Header"].attrs["BoxSize"]),
-                g["Coordinates"][...][order, 0].astype(float), g["Velocities"][...][order, 0].astype(float), units)
-
-
-def lagrangian(x, growth, box):
-    """q with x = q - growth sin(k q) / k (growth < 1: one solution), by Newton's method."""
-    k = 2 * math.pi / box
-    q = x.copy()
-    for _ in range(50):
-        f = q - growth * np.sin(k * q) / k - x
-        f -= box * np.rint(f / box)
-        q -= f / (1 - growth * np.cos(k * q))
-    return q
+from gadgetpy.validate.metrics import read_pancake as _read, zeldovich_lagrangian as lagrangian  # noqa: E402
 
 
 def main(argv=None):

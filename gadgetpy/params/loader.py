@@ -61,6 +61,10 @@ class ParameterSet:
         self.ignored = dict(ignored or {})  # keys GADGET knows that gadgetpy does not implement
         self._used = {}
         declared = registry()
+        from gadgetpy.params import presets
+
+        self.preset_keys = presets.apply(self._given)  # AccuracyPreset: the keys it set (the file's win)
+        self._given.update(self.preset_keys)
         missing = [name for name, p in declared.items() if p.required and name not in self._given]
         if missing:
             raise ParameterError(f"{source}: required parameter {missing[0]} is missing"
@@ -103,12 +107,12 @@ class ParameterSet:
 
     def unused(self):
         """Keys the file set that no active module read, and the ignored GADGET keys."""
-        out = {k: v for k, v in self._given.items() if k not in self._used}
+        out = {k: v for k, v in self._given.items() if k not in self._used and k not in self.preset_keys}
         out.update(self.ignored)
         return dict(sorted(out.items()))
 
     def with_overrides(self, **values):
-        given = dict(self._given)
+        given = {k: v for k, v in self._given.items() if k not in self.preset_keys}  # the preset again
         checked, _ = _check_keys(values, "<override>")
         given.update(checked)
         return ParameterSet(given, self.source, self.ignored)

@@ -6,7 +6,7 @@ from testutils import run_cli
 
 
 @pytest.mark.parametrize("command", [[], ["run"], ["ic"], ["ic", "lattice"], ["ic", "plummer"], ["ic", "sod"],
-                                     ["ic", "sedov"], ["convert"], ["info"], ["params"], ["fof"], ["demo"]])
+                                     ["ic", "sedov"], ["convert"], ["info"], ["params"], ["fof"], ["demo"], ["validate"]])
 def test_help(command):
     result = run_cli(*command, "--help")
     assert result.returncode == 0, result.stderr

@@ -52,8 +52,12 @@ def _density(pos, mass, vel, box, kid, ndes, dev=0.01, hguess=None, hmin=0.0, bi
 @pytest.mark.parametrize("kid", KIDS)
 def test_lattice_density(kid):
     """A uniform lattice (rho = 1) at the kernel's default neighbour number: |rho - 1| < 1e-3.
-    The cubic spline at 64 neighbours misses it (-1.11e-3: the kernel's discretisation error on
-    a cubic lattice, reproduced by brute force below; 57-63 neighbours give < 1e-3)."""
+    The cubic spline at 64 neighbours misses it (the kernel's discretisation error on a cubic
+    lattice; 57-63 neighbours give < 1e-3). Its reference is the exact lattice sum: every
+    particle of a periodic lattice sees the same neighbours, so rho = m sum_j W(|j| dx, h) / h^3
+    (less the self-bias term) over the lattice vectors j within h, summed here independently of
+    the code's neighbour search, at the code's h; equal to round-off (1e-12). (The measured
+    deviation, 1.112e-3, is stored in docs/validation_references.json, "pinned_figures".)"""
     ndes = kernels.DEFAULT_NGB[kid]
     pos = lattice_positions(12, 1.0)
     n = len(pos)
@@ -61,8 +65,17 @@ def test_lattice_density(kid):
     out = _density(pos, mass, np.zeros((n, 3)), np.ones(3), kid, ndes)
     assert np.all(np.abs(out["nngb"] - ndes) <= 0.01)
     err = np.abs(out["rho"] - 1.0).max()
+    h = out["h"][0]
+    assert np.allclose(out["h"], h, rtol=1e-12, atol=0)  # all particles are equivalent
+    spacing = 1.0 / 12
+    j = np.arange(-int(h / spacing) - 1, int(h / spacing) + 2)
+    r = spacing * np.sqrt((np.stack(np.meshgrid(j, j, j, indexing="ij")) ** 2).sum(0)).ravel()
+    w = kernels.kernel_values(kid, r[r < h] / h)[0]
+    w0 = kernels.kernel_values(kid, np.zeros(1))[0][0]
+    rho_lattice = mass[0] * (w.sum() - kernels.self_bias(kid, ndes) * w0) / h**3
+    assert np.abs(out["rho"] - rho_lattice).max() < 1e-12
     if kid == kernels.CUBIC:
-        assert abs(err - 1.112e-3) < 2e-5
+        assert abs(rho_lattice - 1.0) > 1e-3  # the exact lattice sum misses 1e-3 at 64 neighbours
         out60 = _density(pos, mass, np.zeros((n, 3)), np.ones(3), kid, 60)
         assert np.abs(out60["rho"] - 1.0).max() < 1e-3
     else:

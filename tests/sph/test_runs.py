@@ -38,9 +38,10 @@ def energy_log(tmp_path):
 def test_sod_gamma_14_at_least_as_good_as_gadget4(tmp_path):
     """docs/reference/PEERS.md's tube (48x24x24 + 24x12x12, gamma 1.4, t = 0.2, cubic, 64 +- 2 neighbours,
     alpha 1): GADGET-4 gives L1 per particle in 0.5 < x < 1.5 of 0.0221 (rho), 0.0405 (v),
-    0.0272 (P). Measured here: 0.02140 / 0.03917 / 0.02650 (deterministic: same bits on every
-    run and thread count); at n = 12 / 16 / 32 across: L1(rho) = 0.0260 / 0.0238 / 0.0224, so
-    the convergence is slow (lattice noise behind the shock) and GADGET-4's figures are the bound."""
+    0.0272 (P): the bounds (a published peer's figures on the same set-up). The measured figures
+    are stored in docs/validation_references.json ("sod", "24"; `gadgetpy validate sod
+    --resolutions 24 --regenerate` rewrites them); at n = 12 / 16 / 32 across: L1(rho) = 0.0260 /
+    0.0238 / 0.0224, so the convergence is slow (lattice noise behind the shock)."""
     from gadgetpy.ic.sod import l1_errors
 
     f, sim = run_scene(tmp_path, "sod.yml")
@@ -48,7 +49,6 @@ def test_sod_gamma_14_at_least_as_good_as_gadget4(tmp_path):
     x = g["Coordinates"][:, 0]
     l1 = l1_errors(x, g["Density"][:], g["Velocities"][:, 0], g["Pressure"][:], f["Header"].attrs["Time"])
     assert l1[0] < 0.0221 and l1[1] < 0.0405 and l1[2] < 0.0272
-    assert abs(l1[0] - 0.02140) < 2e-4  # the measured figure (guards against silent changes)
     e = energy_log(tmp_path)
     # energy: +1.19e-4 measured with 63 steps (our Courant step rounds to 0.2/64); GADGET-4 took
     # 128 steps and reports +5.6e-5, i.e. the same error per unit step length (~ dt)

@@ -53,3 +53,24 @@ def test_a_switch_on_whose_condition_fails_says_so(tmp_path):
     assert [m.id for m in sim.modules] == ["gravity"]
     assert "sph (HydrodynamicsOn: 1, but not the ICs hold gas (type 0))" in sim.module_table
     assert os.path.exists(tmp_path / "out" / "info.txt")
+
+
+REQ = {"TimeBegin": 0.0, "TimeMax": 1.0, "MaxSizeTimestep": 0.1}
+
+
+def test_accuracy_preset_sets_the_knobs_and_explicit_keys_win(tmp_path):
+    from gadgetpy.params import loader, presets
+
+    path = write_params(tmp_path / "p.yml", InitCondFile="x.hdf5", OutputDir=str(tmp_path), **REQ, AccuracyPreset="fast",
+                        CourantFac=0.2)
+    p = loader.load(path)
+    assert p["CourantFac"] == 0.2 and "CourantFac" not in p.preset_keys  # the file's key wins
+    for key, value in presets.PRESETS["fast"].items():
+        if key != "CourantFac":
+            assert p[key] == value and p.preset_keys[key] == value
+    assert not set(p.preset_keys) & set(p.unused())  # unread preset keys are not the file's unused keys
+    path = write_params(tmp_path / "q.yml", InitCondFile="x.hdf5", OutputDir=str(tmp_path), **REQ, AccuracyPreset="precise",
+                        SPHKernel="quintic")
+    q = loader.load(path)
+    assert "DesNumNgb" not in q.preset_keys and q["ErrTolForceAcc"] == 0.0005  # other kernels keep their number
+    assert loader.load(write_params(tmp_path / "r.yml", InitCondFile="x.hdf5", OutputDir=str(tmp_path), **REQ)).preset_keys == {}

@@ -52,6 +52,10 @@ declare(
     # --- timesteps
     Param("MaxSizeTimestep", float, None, "code time (d ln a if comoving)", "largest timestep of any "
           "particle (the top of the power-of-two timestep bins)", CORE, required=True, minimum=0.0),
+    Param("AccuracyPreset", str, "default", "", "gadgetpy: fast | default | precise sets ErrTolForceAcc, "
+          "ErrTolTheta, ErrTolIntAccuracy, CourantFac, DesNumNgb (cubic spline) and MaxNumNgbDeviation "
+          "together; keys the file sets win (gadgetpy/params/presets.py; measured error and cost: "
+          "docs/validation.md)", "timestep", choices=("fast", "default", "precise")),
     Param("ErrTolIntAccuracy", float, 0.025, "", "accuracy of the gravitational timestep criterion "
           "dt = sqrt(2 ErrTolIntAccuracy eps / |a|)", "timestep", minimum=0.0),
     Param("TimestepLimiter", bool, True, "", "gadgetpy: neighbour timestep limiter with wake-up for SPH "

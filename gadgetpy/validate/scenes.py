@@ -1,0 +1,211 @@
+"""The validation scenes: each a scene file of params/, the resolutions it is run at, the keys
+that set the resolution, its error metric against the analytic or published reference, the
+tolerance with where it comes from, and the plot of the solution against the reference.
+
+A check is (quantity, reference, value, error, tolerance, why): it passes when
+|error| <= tolerance (scripts/verdict.py's rule).
+"""
+import glob
+import math
+import os
+from dataclasses import dataclass, field  # noqa: F401
+
+import numpy as np
+
+from gadgetpy.validate import metrics
+
+
+@dataclass
+class Scene:
+    name: str
+    yml: str  # params/<yml>
+    quick: tuple  # resolutions of --quick (tiny)
+    full: tuple  # resolutions of the full run
+    unit: str  # what a resolution counts ("particles per side", "particles")
+    overrides: object  # f(n, quick) -> {key: value}: the resolution and what follows from it
+    evaluate: object  # f(outdir, n) -> (metrics {name: value}, checks [(quantity, ref, value, error, tol, why)])
+    plot: object = None  # f(outdir, n, ax): solution against reference
+    primary: str = ""  # the metric shown in the summary (and the convergence order)
+    doc: str = ""
+    lattice: bool = True  # resolutions are lattice sides: the report gives the convergence order
+    extra: dict = field(default_factory=dict)
+
+
+def snapshots(outdir):
+    return sorted(glob.glob(os.path.join(outdir, "snapshot_*.hdf5")))
+
+
+# ---------------------------------------------------------------- Sod
+SOD_GADGET4_N24 = {"L1_rho": 0.0221, "L1_v": 0.0405, "L1_P": 0.0272}  # docs/reference/PEERS.md
+
+
+def _sod_overrides(n, quick):
+    return {"InitCondGenerator": f"sod --n {n} --gamma 1.4"}
+
+
+def _sod_evaluate(outdir, n):
+    m = metrics.sph_metric("sod", snapshots(outdir)[-1])
+    scale = max(1.0, 24.0 / n)
+    why = ("GADGET-4's L1 on the same tube at n = 24 (docs/reference/PEERS.md), scaled by 24 / n below n = 24: "
+           "a shock-capturing scheme converges at most at first order in the particle spacing on a "
+           "discontinuous solution")
+    checks = [(f"{k} (mean |x - exact|)", "exact Riemann solution", m[k], m[k], SOD_GADGET4_N24[k] * scale, why)
+              for k in ("L1_rho", "L1_v", "L1_P")]
+    return m, checks
+
+
+def _sod_plot(outdir, n, ax):
+    import h5py
+
+    from gadgetpy.ic.sod import exact_solution
+
+    with h5py.File(snapshots(outdir)[-1], "r") as f:
+        x = f["PartType0/Coordinates"][:, 0]
+        rho = f["PartType0/Density"][:]
+        t = float(f["Header"].attrs["Time"])
+    sel = (x > 0.5) & (x < 1.5)
+    ax.plot(x[sel], rho[sel], ".", ms=1.5, alpha=0.5, label=f"n = {n}")
+    if not ax.lines[:-1]:
+        xs = np.linspace(0.5, 1.5, 801)
+        ax.plot(xs, exact_solution((xs - 1.0) / t)[0], "k-", lw=1, label="exact")
+    ax.set_xlabel("x")
+    ax.set_ylabel("density")
+
+
+# ---------------------------------------------------------------- Sedov
+def _sedov_overrides(n, quick):
+    return {"InitCondGenerator": f"sedov --n {n} --ninject 32"}
+
+
+def _sedov_evaluate(outdir, n):
+    m = metrics.sph_metric("sedov", snapshots(outdir)[-1])
+    if n >= 24:
+        tol = max(0.03, 1.4 / n)
+        why = ("from n = 24 on first order in the lattice spacing: 1.4 / n (tests/sph/test_runs.py: |error| x n at "
+               "most 127% at n = 24, 32, 48; scripts/sedov_check.py's 1.25 / n is below the 24^3 smoothed radius' "
+               "-5.28%), 3% (issue 5) from n = 47 on")
+    else:
+        # below n = 24 the 1/n rule was never measured (n = 16: -7.8%): the bound is
+        # the resolution itself, the front smeared over one kernel support h = (3 N_ngb / 4 pi)^(1/3) dx
+        tol = (3 * 64 / (4 * math.pi)) ** (1 / 3) / n / 0.4585
+        why = ("below n = 24 one kernel support over the radius, h / R = (3 x 64 / 4 pi)^(1/3) / (n R), R = 0.4585: "
+               "the SPH front is smeared over h (the 1.4 / n rule holds from n = 24 on)")
+    checks = [("R, peak of binned density", "Sedov-Taylor R(t) = 1.1517 (E t^2/rho0)^(1/5)", m["R_peak_err"] + 1,
+               m["R_peak_err"], tol, why),
+              ("R, middle of the jump", "Sedov-Taylor R(t)", m["R_halfjump_err"] + 1, m["R_halfjump_err"], tol, why),
+              ("R, peak of smoothed profile", "Sedov-Taylor R(t)", m["R_smooth_err"] + 1, m["R_smooth_err"], tol, why),
+              ("min InternalEnergy > 0", "0", m["u_min"], 0.0 if m["u_min"] > 0 else 1.0, 0.0, "positivity")]
+    return m, checks
+
+
+def _sedov_plot(outdir, n, ax):
+    import h5py
+
+    from gadgetpy.ic.sedov import analytic_radius
+
+    with h5py.File(snapshots(outdir)[-1], "r") as f:
+        pos = f["PartType0/Coordinates"][:]
+        rho = f["PartType0/Density"][:]
+        t = float(f["Header"].attrs["Time"])
+    r = np.linalg.norm(np.mod(pos - 0.5 + 0.5, 1.0) - 0.5, axis=1)
+    ax.plot(r, rho, ".", ms=1, alpha=0.4, label=f"n = {n}")
+    ax.axvline(analytic_radius(t), color="k", lw=1)
+    ax.set_xlim(0, 0.7)
+    ax.set_xlabel("r (line: analytic shock radius)")
+    ax.set_ylabel("density")
+
+
+# ---------------------------------------------------------------- Plummer
+def _plummer_tend(quick):
+    from gadgetpy.ic.plummer import HENON_A, crossing_time
+
+    return (1.0 if quick else 2.0) * crossing_time(HENON_A)
+
+
+def _plummer_overrides(n, quick):
+    t_end = _plummer_tend(quick)
+    return {"InitCondGenerator": f"plummer --n {n} --seed 42", "TimeMax": t_end, "TimeBetSnapshot": t_end,
+            "MaxSizeTimestep": 0.06}
+
+
+def _plummer_evaluate(outdir, n):
+    from gadgetpy.ic.plummer import HENON_A, lagrangian_radius
+
+    files = snapshots(outdir)
+    t0, p0, v0, m0 = metrics.read_collisionless(files[0])
+    t1, p1, v1, m1 = metrics.read_collisionless(files[-1])
+    e0, e1 = metrics.total_energy(p0, v0, m0, 0.02, 1.0), metrics.total_energy(p1, v1, m1, 0.02, 1.0)
+    r_half = lagrangian_radius(0.5, HENON_A)
+    r1 = metrics.lagrangian_radii(p1, m1, (0.5,))[0]
+    # sampling scatter of the half-mass radius: sqrt(f (1 - f) / N) / f of the mass, over
+    # d ln M / d ln r = 3 a^2 / (r^2 + a^2) = 1.11 at r_half (tests/gravity/test_plummer_scene.py)
+    sigma = math.sqrt(0.25 / n) / 0.5 / 1.11
+    m = {"r_half_err": r1 / r_half - 1, "energy_err": e1 / e0 - 1}
+    checks = [("r_half(t_end) / r_half(Plummer) - 1", "analytic equilibrium r_half = 1.305 a", r1,
+               m["r_half_err"], 3.3 * sigma, f"3.3 sigma of the sampling scatter, sigma = 1.27% sqrt(5000 / N) = {sigma:.3g}"),
+              ("E(t_end) / E(0) - 1", "energy conservation", e1, m["energy_err"], 0.005,
+               "0.5% (scripts/plummer_check.py; leapfrog and tree errors per crossing time do not grow as N falls)")]
+    return m, checks
+
+
+def _plummer_plot(outdir, n, ax):
+    from gadgetpy.ic.plummer import HENON_A
+
+    _, p, _, mass = metrics.read_collisionless(snapshots(outdir)[-1])
+    com = np.average(p, axis=0, weights=mass)
+    r = np.sort(np.linalg.norm(p - com, axis=1))
+    ax.loglog(r, np.arange(1, len(r) + 1) / len(r), "-", lw=1, label=f"N = {n}")
+    if len(ax.lines) == 1:
+        rs = np.logspace(-2, 1.3, 200)
+        ax.loglog(rs, rs**3 / (rs**2 + HENON_A**2) ** 1.5, "k--", lw=1, label="Plummer")
+    ax.set_xlabel("r")
+    ax.set_ylabel("M(<r) / M at t_end")
+
+
+# ---------------------------------------------------------------- Zel'dovich pancake
+def _zeldovich_overrides(n, quick):
+    box, z_i = 64000.0, 50.0
+    a0 = 1 / (1 + z_i)
+    return {"InitCondGenerator": f"zeldovich --n {n} --box {box:g} --redshift {z_i:g} --caustic-redshift 1 "
+                                 "--temperature 100",
+            "TimeBegin": a0, "TimeOfFirstSnapshot": a0, "TimeMax": 0.25, "TimeBetSnapshot": 0.25 / a0 * (1 + 1e-9),
+            "MaxSizeTimestep": 0.05, "SofteningComovingClass0": box / n / 30, "SofteningMaxPhysClass0": box / n / 30,
+            "TypeOfOpeningCriterion": 0, "MaxNumNgbDeviation": 1}
+
+
+def _zeldovich_evaluate(outdir, n):
+    files = snapshots(outdir)
+    a, dx, dv = metrics.zeldovich_errors(files[0], files[-1])[:3]
+    why = "issue 4's standard (scripts/zeldovich_check.py: 1e-3 of the wavelength, 2% of the peak velocity)"
+    m = {"dx_max": dx, "dv_max": dv, "a": a}
+    return m, [(f"max |x - x_ZA| / lambda at a = {a:.3g}", "Zel'dovich solution", dx, dx, 1e-3, why),
+               (f"max |v - v_ZA| / v_peak at a = {a:.3g}", "Zel'dovich solution", dv, dv, 0.02, why)]
+
+
+def _zeldovich_plot(outdir, n, ax):
+    files = snapshots(outdir)
+    a, _, _, q, x, v, x_ref, v_ref = metrics.zeldovich_errors(files[0], files[-1])
+    order = np.argsort(x_ref)
+    ax.plot(x, v, ".", ms=2, label=f"n = {n}")
+    if len(ax.lines) == 1:
+        ax.plot(x_ref[order], v_ref[order], "k-", lw=1, label=f"Zel'dovich, a = {a:.3g}")
+    ax.set_xlabel("x / lambda")
+    ax.set_ylabel("v / v_peak")
+
+
+SCENES = {s.name: s for s in [
+    Scene("sod", "sod.yml", (8, 12), (12, 24), "n (left lattice 2n x n x n)", _sod_overrides, _sod_evaluate, _sod_plot,
+          "L1_rho", "Sod shock tube, gamma 1.4, t = 0.2: L1 of rho, v, P in 0.5 < x < 1.5"),
+    Scene("sedov", "sedov.yml", (16, 24), (16, 24, 32), "particles per side", _sedov_overrides, _sedov_evaluate,
+          _sedov_plot, "R_smooth_err", "Sedov-Taylor blast, E = 1 in 32 particles, t = 0.1: shock radius"),
+    Scene("plummer", "plummer.yml", (500, 1000), (2000, 5000, 20000), "particles", _plummer_overrides,
+          _plummer_evaluate, _plummer_plot, "energy_err",
+          "Plummer sphere in equilibrium (Henon units), 1 (quick) or 2 crossing times: r_half, energy", lattice=False),
+    # 8^3 and 12^3 miss issue 4's standard (measured dx 2.2e-3 / 2.0e-3, dv 6.3% / 4.8%): the force of a
+    # coarse lattice on its fundamental mode is too strong (8^3: +1.56%, tests/core/test_linear_growth.py)
+    Scene("zeldovich", "zeldovich_pancake.yml", (16,), (16, 32), "particles per side", _zeldovich_overrides,
+          _zeldovich_evaluate, _zeldovich_plot, "dx_max",
+          "Zel'dovich pancake in gas (EdS, z_i = 50, caustic at z = 1), to a_c / 2: positions and velocities"),
+]}
+
+QUICK = ("sod", "sedov", "plummer", "zeldovich")
