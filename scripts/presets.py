@@ -7,7 +7,9 @@ Errors: Sedov, the shock radius (peak of the smoothed profile) against the Sedov
 R(t) and the total energy's drift; Plummer, r_half against the analytic equilibrium value and the
 energy drift over one crossing time. Cost: CPU seconds of the run (time.process_time, every
 thread), wall seconds and particle-steps, all measured in the same invocation; --repeat takes
-the median CPU time over repeats.
+the median CPU time over repeats. For a count that does not depend on the machine's load, run
+one preset at a time under perf: perf stat -e instructions:u python scripts/presets.py --scenes
+sedov --presets fast (the instructions include Python's start and the kernels' loading, ~1e10).
 
     python scripts/presets.py [--sedov-n 16] [--plummer-n 2000] [--repeat 1] [--scenes sedov,plummer]
 """
@@ -47,6 +49,7 @@ def main(argv=None):
     ap.add_argument("--plummer-n", type=int, default=2000)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--scenes", default="sedov,plummer", help="comma-separated: sedov, plummer (default both)")
+    ap.add_argument("--presets", default="fast,default,precise", help="comma-separated presets to run")
     args = ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as work:
@@ -54,7 +57,7 @@ def main(argv=None):
         for scene, n in (("sedov", args.sedov_n), ("plummer", args.plummer_n)):
             if scene not in chosen:
                 continue
-            for preset in PRESETS:
+            for preset in args.presets.split(","):
                 r, cpu, wall = measure(scene, n, preset, args.repeat, work)
                 rows.append((scene, n, preset, r, cpu, wall))
                 e = ", ".join(f"{k} {r.metrics[k]:+.4g}" for k in ERRORS[scene])
@@ -66,7 +69,7 @@ def main(argv=None):
           "CPU / precise's |")
     print("|---|---|---|---|---|---|---|---|---|")
     for scene, n, preset, r, cpu, wall in rows:
-        ref = next(c for s, _, p, _, c, _ in rows if s == scene and p == "precise")
+        ref = next((c for s, _, p, _, c, _ in rows if s == scene and p == "precise"), float("nan"))
         e = " | ".join(f"{k} {r.metrics[k]:+.3g}" for k in ERRORS[scene])
         print(f"| {scene} | {r.npart} | {preset} | {e} | {cpu:.3g} | {wall:.3g} | {r.cost['particle_steps']} | "
               f"{cpu / ref:.2f} |")
