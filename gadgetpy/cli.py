@@ -1,4 +1,4 @@
-"""The command line: gadgetpy run | ic | convert | info | params | fof | demo | compile.
+"""The command line: gadgetpy run | ic | convert | info | params | fof | demo | compile | validate.
 
 User mistakes (``gadgetpy.errors.UserError``) end as one line ``gadgetpy: error: ...`` and exit
 status 1, without a traceback; warnings print as ``gadgetpy: warning: ...``. A run stopped by a
@@ -270,6 +270,12 @@ def cmd_fof(args):
 
 
 # ----------------------------------------------------------------------------------- demo
+def cmd_validate(args):
+    from gadgetpy import validate
+
+    return validate.main(args)
+
+
 def cmd_demo(args):
     from gadgetpy import demo
 
@@ -348,6 +354,14 @@ def build_parser(with_fof_options=True):
                                       "in miniature: its ICs subsampled, a few steps, in a temporary folder), or "
                                       "with no file those of every module, so that the runs start at once.")
     compiler.add_arguments(comp)
+
+    val = sub.add_parser("validate", help="run the validation scenes against their references; write a report",
+                         description="Run the validation scenes at two or three resolutions each, compare them "
+                                     "with their analytic or published references and write a report (markdown "
+                                     "and PNG plots) into --out; exit status 1 when a check fails.")
+    from gadgetpy.validate import add_arguments as validate_arguments
+
+    validate_arguments(val)
     return parser
 
 
@@ -413,7 +427,7 @@ def _command(argv):
         parser.print_help()
         return 2
     return {"run": cmd_run, "convert": cmd_convert, "info": cmd_info, "params": cmd_params,
-            "demo": cmd_demo, "fof": cmd_fof, "compile": cmd_compile}[args.command](args)
+            "demo": cmd_demo, "fof": cmd_fof, "compile": cmd_compile, "validate": cmd_validate}[args.command](args)
 
 
 if __name__ == "__main__":
