@@ -35,6 +35,8 @@ NO_KEY = np.iinfo(np.uint64).max
 
 
 class BlastwaveModule(Module):
+    header_flags = {"Flag_Feedback": 1}
+
     def __init__(self, sim):
         from gadgetpy.blastwave.model import IMF, SupernovaII
 

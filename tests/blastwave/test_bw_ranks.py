@@ -29,7 +29,8 @@ def test_blastwave_same_bits_on_two_ranks_and_after_a_restart(tmp_path):
             bwbox.run(["run", params, "--quiet"], ranks)
         dirs[name] = d / "out"
     bwbox.assert_same_bits(dirs["one"], dirs["two_restarted"], [1, 2])
-    last, _ = bwbox.read(dirs["one"] / "snapshot_002.hdf5")
+    last, header = bwbox.read(dirs["one"] / "snapshot_002.hdf5")
+    assert header["Flag_Feedback"] == 1 and header["Flag_Sfr"] == 1
     released = last["PartType4/SNIIEnergyReleased"]
     shut = last["PartType0/CoolingShutoffTime"]
     print(f"{len(released)} stars, {int((released > 0).sum())} exploded; {int((shut > 0).sum())} gas switched off")
