@@ -400,9 +400,9 @@ class Simulation(Stepping, Outputs):
             self._write_run_files()
         else:
             self.write_restart()
+        self._report_cost(reporter)  # before the summary line, which stays the last line of stderr
         if reporter:
             reporter.done(status)
-        self._report_cost()
         self.close()
         if status == "interrupted":
             comm.barrier()  # every rank's restart file is complete
@@ -417,14 +417,15 @@ class Simulation(Stepping, Outputs):
         self.timings["restart"] += wallclock.perf_counter() - t0
         self._write_run_files()
 
-    def _report_cost(self):
+    def _report_cost(self, reporter):
         """The cost per module at the end of the job (stderr unless --quiet, and info.txt)."""
         text = module_report.cost_table(self, self.particle_updates)
         self.cost_table = text
         if self.comm.is_root:
             self.info_log.write(text)
             if self.progress:
-                print(text, end="", file=sys.stderr)
+                after_progress = reporter is not None and reporter.tty and reporter.printed_step is not None
+                print(("\n" if after_progress else "") + text, end="", file=sys.stderr)
 
     def _write_run_files(self):
         """cpu.txt and the parameter files, at every restart write and at the end: keys first read

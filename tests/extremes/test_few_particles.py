@@ -51,9 +51,8 @@ def test_zero_mass_particle_is_a_test_particle(tmp_path):
     the run without it (to round-off of the tree's sums), and it moves (it falls)."""
     pos = [[0, 0, 0], [0.7, 0, 0], [0, 0.9, 0]]
     vel = [[0, 0.3, 0], [0, -0.3, 0], [0.1, 0, 0]]
-    _, x3, v3 = _run(tmp_path, "zm", pos + [[2.0, 0.5, 0.1]], vel + [[0, 0, 0]], [1.0, 1.0, 0.5, 0.0],
-                     MaxSizeTimestep=0.005, ErrTolIntAccuracy=1e-4)
-    _, x2, v2 = _run(tmp_path, "nozm", pos, vel, [1.0, 1.0, 0.5], MaxSizeTimestep=0.005, ErrTolIntAccuracy=1e-4)
+    _, x3, v3 = _run(tmp_path, "zm", pos + [[2.0, 0.5, 0.1]], vel + [[0, 0, 0]], [1.0, 1.0, 0.5, 0.0], t_max=0.5)
+    _, x2, v2 = _run(tmp_path, "nozm", pos, vel, [1.0, 1.0, 0.5], t_max=0.5)
     assert np.allclose(x3[:3], x2, rtol=0, atol=1e-9) and np.allclose(v3[:3], v2, rtol=0, atol=1e-9)
     assert np.linalg.norm(x3[3] - [2.0, 0.5, 0.1]) > 0.05
 
