@@ -58,6 +58,9 @@ register(
           doc="kernel-weighted sound speed of the gas at the black hole (physical)"),
     Field("bh_hsml", "BH_Hsml", "f8", 1, _T, length=1, a_scaling=1, h_scaling=-1, module=_M,
           doc="the black hole's smoothing length (kernel support over the gas)"),
+    Field("bh_ngb_step", None, "i8", 1, _T, module=_M, has_units=False, snapshot=False,
+          doc="the shortest timestep (ticks) of the gas neighbours at the last step (0: none): the black "
+              "hole's step is at most that"),
     Field("bh_progs", "BH_Progs", "i8", 1, _T, module=_M, has_units=False, default=1,
           doc="number of black holes merged into this one, itself included"),
 )

@@ -119,7 +119,7 @@ class BlackHoleModule(Module):
     # ------------------------------------------------------------------ set-up and state
     def setup(self, sim, resumed):
         p = sim.particles
-        for name in ("bh_mass", "bh_mdot", "bh_density", "bh_soundspeed", "bh_hsml", "bh_progs"):
+        for name in ("bh_mass", "bh_mdot", "bh_density", "bh_soundspeed", "bh_hsml", "bh_progs", "bh_ngb_step"):
             p.allocate(name)
         if sim.hydro is None:
             raise ParameterError(f"{sim.source}: BLACK_HOLES needs the SPH module (gas in the ICs)")
@@ -209,7 +209,15 @@ class BlackHoleModule(Module):
         g5 = p.offsets[5] + bh
         dt = np.broadcast_to(interval.subset(active.range_of(5)).dt, bh.shape).astype(np.float64)
         h = self.smoothing_lengths(sim, bh)
-        nb = sim.neighbours.search(g5, h, source_type=0, fields=("mass", "vel_pred", "u"))
+        nb = sim.neighbours.search(g5, h, source_type=0, fields=("mass", "vel_pred", "u", "ti_step"))
+        steps = nb.values["ti_step"][nb.source].astype(np.int64)
+        shortest = np.zeros(len(bh), dtype=np.int64)
+        if len(steps):
+            big = np.iinfo(np.int64).max
+            low = np.full(len(bh), big, dtype=np.int64)
+            np.minimum.at(low, nb.pair_target, steps)
+            shortest = np.where(low == big, 0, low)
+        p.bh_ngb_step[bh] = shortest
         t = nb.pair_target
         w = self._kernel(nb.r, h[t])
         m = nb.values["mass"][nb.source]
@@ -383,14 +391,26 @@ class BlackHoleModule(Module):
 
     # ------------------------------------------------------------------ timesteps and logs
     def timestep_limit(self, sim, active):
-        """dt <= BlackHoleAccretionTimestepFactor x BH_Mass / Mdot (GADGET-3's accretion criterion)."""
+        """dt <= BlackHoleAccretionTimestepFactor x BH_Mass / Mdot (GADGET-3's accretion criterion) and
+        at most the shortest step of the gas neighbours (so that the black hole accretes, swallows
+        and heats on the time scale of its gas)."""
         p = sim.particles
         out = np.full(len(active), np.inf)
         bh = active.of_type(5)
-        if len(bh) and self.dt_factor > 0:
+        if not len(bh):
+            return out
+        limit = np.full(len(bh), np.inf)
+        if self.dt_factor > 0:
             mdot = p.bh_mdot[bh]
             with np.errstate(divide="ignore"):
-                out[active.range_of(5)] = np.where(mdot > 0, self.dt_factor * p.bh_mass[bh] / mdot, np.inf)
+                limit = np.where(mdot > 0, self.dt_factor * p.bh_mass[bh] / mdot, np.inf)
+        ngb = p.bh_ngb_step[bh]
+        if np.any(ngb > 0):  # ticks to a physical step that ticks_for() maps back onto the same power of two
+            dt = (ngb + 0.5) * sim.integrator.timeline.interval
+            if self.comoving:
+                dt = dt / float(sim.integrator.cosmology.H(sim.time.a))
+            limit = np.where(ngb > 0, np.minimum(limit, dt), limit)
+        out[active.range_of(5)] = limit
         return out
 
     def _log_details(self, sim, bh, mdot_bondi, mdot_edd, rho_phys, v_rel, ngb, dt, e_fb, sw_mass):

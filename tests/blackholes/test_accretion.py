@@ -109,7 +109,8 @@ def test_feedback_energy_is_eps_f_eps_r_mdot_c2_dt(tmp_path):
     """With eps_f = 1e-3 the thermal energy the module hands to the gas through sim.hydro.set_u (sum
     over its calls of m (u_new - u_old), recorded around the calls) equals eps_f eps_r Mdot c^2 dt summed
     over the black hole's steps, computed here from the details log's Mdot and dt, to round-off
-    (1e-12: a few hundred terms), and SPH takes the energies it was given."""
+    (1e-12: a few hundred terms), and SPH takes the energies it was given. The heated neighbours go
+    onto shorter steps than the rest of the gas, and the black hole's step is at most their shortest."""
     params = bhbox.box(str(tmp_path), n=12, t_end=0.002, extra=dict(BlackHoleFeedbackFactor=1e-3))
     sim = bhbox.simulation(params)
     hydro = sim.hydro
@@ -130,3 +131,8 @@ def test_feedback_energy_is_eps_f_eps_r_mdot_c2_dt(tmp_path):
     print(f"feedback: {len(added)} calls, {math.fsum(added):.12g} added, {expected:.12g} expected")
     assert len(added) == len(d["Mdot"]) and expected > 0
     assert math.isclose(math.fsum(added), expected, rel_tol=1e-12)
+    # the heated gas goes onto shorter steps and the black hole follows its shortest neighbour's step
+    p = sim.particles
+    print(f"black-hole steps {sorted(set(d['dt'].tolist()))}; gas neighbours' shortest {int(p.bh_ngb_step[0])} ticks, "
+          f"the black hole's {int(p.ti_step[p.offsets[5]])}")
+    assert 0 < p.ti_step[p.offsets[5]] <= p.bh_ngb_step[0] < p.ti_step[:p.offsets[1]].max()
