@@ -30,6 +30,11 @@ SCENES = {
                   "(analytic solution until the caustic)"),
     "bh-bondi": ("gadgetpy.ic.bh_bondi", "a black hole (type 5, with BH_Mass) at rest at the centre of a uniform "
                  "periodic gas lattice (Bondi accretion, Eddington-limited growth)"),
+    "disc-galaxy": ("gadgetpy.ic.disc_galaxy", "isolated disc galaxy in equilibrium (MakeDisk: Springel, Di Matteo & "
+                    "Hernquist 2005): Hernquist halo, exponential stellar and gas discs, Hernquist bulge (kpc, 1e10 "
+                    "Msun, km/s)"),
+    "galaxy-collision": ("gadgetpy.ic.galaxy_collision", "two disc galaxies on a parabolic orbit, each with a seed "
+                         "black hole (type 5) at its centre"),
 }
 
 
