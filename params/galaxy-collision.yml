@@ -1,0 +1,71 @@
+# Galaxy collision with AGN feedback (issue 15, after Springel, Di Matteo & Hernquist 2005): two
+# equal disc galaxies of gadgetpy ic disc-galaxy (V200 = 160 km/s, c = 9, disc 4.1% of M200 with 10%
+# gas, bulge 1.37%: 1.3e12 Msun each) on a parabolic orbit (pericentre 7 kpc, start 160 kpc apart),
+# each with a seed black hole of 1e5 Msun (Masses = BH_Mass) at its centre; cooling (no UV
+# background), star formation with the Springel & Hernquist (2003) multiphase model and winds, and
+# black holes: Bondi accretion (alpha 100) capped at Eddington, eps_r 0.1, eps_f 0.05, repositioning
+# on the potential minimum (the seeds are lighter than a gas particle, 1.8e6 Msun, and would wander).
+# 25200 particles (per galaxy 6000 halo, 3000 stellar disc, 3000 gas, 600 bulge): SDH05 ran 1e5-1e6;
+# at this resolution the burst at coalescence is smeared and the quenching weaker.
+# Run: gadgetpy run params/galaxy-collision.yml (2 Gyr; restart with --restart)
+# Check: python scripts/galaxy_collision_check.py output_galaxy_collision [--plot galaxy_collision.png]
+# (the star formation rate from the stars' formation times and the black holes' accretion rate
+# through the merger, and whether the two black holes merged)
+InitCondFile: galaxy_collision_ics.hdf5
+InitCondGenerator: "galaxy-collision --n-halo 6000 --n-disc 3000 --n-gas 3000 --n-bulge 600 --seed 1"
+OutputDir: output_galaxy_collision
+TimeBegin: 0.0
+TimeMax: 2.0                        # 1.96 Gyr: first passage at ~0.3 Gyr, coalescence at ~1.5 Gyr (SDH05)
+TimeBetSnapshot: 0.05
+TimeBetStatistics: 0.01
+MaxSizeTimestep: 0.005
+ErrTolIntAccuracy: 0.025
+CourantFac: 0.15
+SELFGRAVITY: true
+TypeOfOpeningCriterion: 1
+ErrTolForceAcc: 0.005
+ErrTolTheta: 0.5
+EVALPOTENTIAL: true                 # the potential every step, for the black holes' repositioning
+SofteningClassOfPartType0: 0
+SofteningClassOfPartType1: 1
+SofteningClassOfPartType2: 0
+SofteningClassOfPartType3: 0
+SofteningClassOfPartType4: 0
+SofteningClassOfPartType5: 0
+SofteningComovingClass0: 0.3        # kpc: gas, stars, bulge, black holes
+SofteningMaxPhysClass0: 0.3
+SofteningComovingClass1: 0.8        # kpc: halo
+SofteningMaxPhysClass1: 0.8
+DesNumNgb: 64
+MaxNumNgbDeviation: 2
+ArtBulkViscConst: 1.0
+GAMMA: 1.6666666666666667
+MinGasTemp: 10.0
+COOLING: true
+TreecoolFile: none
+METAL_COOLING: false
+STARFORMATION: true
+MULTIPHASE: true
+CritPhysDensity: 0.0                # SH03's self-consistent threshold
+MaxSfrTimescale: 1.5
+FactorSN: 0.1
+FactorEVP: 1000.0
+TempSupernova: 1.0e8
+TempClouds: 1000.0
+GENERATIONS: 2
+GALACTIC_WINDS: true
+WindEfficiency: 2.0
+WindEnergyFraction: 1.0
+BLACK_HOLES: true
+BlackHoleAccretionFactor: 100.0
+BlackHoleEddingtonFactor: 1.0
+BlackHoleRadiativeEfficiency: 0.1
+BlackHoleFeedbackFactor: 0.05
+BlackHoleNgbFactor: 2.0
+BlackHoleMaxAccretionRadius: 2.0    # kpc
+BH_REPOSITION_ON_POTMIN: true
+UnitLength_in_cm: 3.085678e21
+UnitMass_in_g: 1.989e43
+UnitVelocity_in_cm_per_s: 1e5
+RandomSeed: 42
+OUTPUT_IN_DOUBLEPRECISION: true
