@@ -181,11 +181,11 @@ class BlackHoleModule(Module):
         p, comm = sim.particles, sim.comm
         h = p.bh_hsml[bh].copy()
         fresh = h <= 0
-        if comm.max(int(fresh.any())):  # first guess: the gas's mean smoothing length, scaled to ndes
-            ng = int(p.npart[0])
-            total = comm.sum(np.array([float(np.sum(p.hsml)) if ng else 0.0, float(ng)]))
-            mean = total[0] / max(total[1], 1.0)
-            h[fresh] = mean * (self.ngb_factor ** (1.0 / 3.0)) if mean > 0 else 1.0
+        if comm.max(int(fresh.any())):
+            # first guess: the gas's largest smoothing length scaled to the neighbour number (a maximum,
+            # not a mean: the same bits on any number of ranks; the bisection's result depends on it)
+            largest = float(comm.max(float(np.max(p.hsml)) if int(p.npart[0]) else 0.0))
+            h[fresh] = largest * (self.ngb_factor ** (1.0 / 3.0)) if largest > 0 else 1.0
         radius = np.minimum(h * 2.0 ** (1.0 / 3.0), self.max_radius)
         todo = np.arange(len(bh))
         for _ in range(200):
