@@ -48,7 +48,10 @@ def main(argv=None):
         t_last = float(f["Header"].attrs["Time"])
         stars = f["PartType4"] if "PartType4" in f else None
         t_form = stars["StellarFormationTime"][...] if stars is not None else np.zeros(0)
-        m_star = stars["Masses"][...] if stars is not None else np.zeros(0)
+        if stars is None:
+            m_star = np.zeros(0)
+        else:  # Masses, or the MassTable where all stars have one mass
+            m_star = stars["Masses"][...] if "Masses" in stars else np.full(len(t_form), f["Header"].attrs["MassTable"][4])
     if t_last < par["TimeMax"] * (1 - 1e-9):
         return refuse(f"the run is at t = {t_last:.4g} of TimeMax = {par['TimeMax']}: the coalescence is not reached")
     edges = np.arange(0.0, t_last + args.bin * myr, args.bin * myr)
