@@ -13,15 +13,17 @@ gathered: a rank holds its own particles, a layer of ghosts and its share of the
 (rank 0 also the group rows and the member IDs).
 
 Algorithm (linking length ll = b (V / N_link)^(1/3), N_link the global number of linking-type
-particles):
+particles; ``box`` None or 0: open boundaries, V the bounding box of the linking particles and
+the links made, as on one rank, on the positions less the corner of all particles in the
+vacuum box of ``analysis.fof.open_box``, both from the global extents):
 1. Ghosts: every rank receives the other ranks' linking-type particles within ll of the boxes
    of its top leaves (``parallel.ghosts.Ghosts`` with a fixed reach, padded by 1e-6 ll so that no
-   rounding of the box distances can drop a pair the link test would accept).
-2. Local union-find over own + ghost linking particles (``analysis.fof`` kernels). The grid's
-   cells are sized for the whole box's points (ncell from the global count), but only the
-   window of cells the rank's points occupy is stored: a grid over the whole box would cost
-   O(N) memory per rank, one sized by the local count would put P/2 points per occupied cell.
-   Each component is labelled with the smallest particle ID in it.
+   rounding of the box distances can drop a pair the link test would accept; with open
+   boundaries the ghosts are selected on the positions in the run's frame).
+2. Local union-find over own + ghost linking particles (``analysis.fof`` kernels on the code's
+   cell grid, ``sph.neighbours.Grid``). The grid covers only the part of the box the rank's
+   points occupy (``Grid(window=...)``): a grid over the whole box would cost O(N) memory per
+   rank. Each component is labelled with the smallest particle ID in it.
 3. Merge: each ghost's component label goes back to the ghost's owner, which lowers the label of
    the component holding the original; then the owners' labels go out to the ghost copies again.
    Repeated until no label changes anywhere (one allreduce a round): at the fixed point, every
@@ -93,7 +95,7 @@ class _Route:
 
 
 def _linking_length(comm, pos, ptype, box, b, types):
-    """(linking length, linking types, their global count, corner, box): in a periodic box the
+    """(linking length, linking types, corner, box): in a periodic box the
     corner is 0; with open boundaries (box None) the corner and the box of the one-rank finder
     (``analysis.fof.open_box``) from the global extents (exact: minima and maxima)."""
     npart = comm.sum(np.bincount(ptype, minlength=NTYPES).astype(np.int64))
@@ -113,10 +115,10 @@ def _linking_length(comm, pos, ptype, box, b, types):
 
         ll, corner, box = open_box(extent(pos), extent(pos[np.isin(ptype, link_types)]), b, n_link)
     check_box(box, ll)
-    return ll, link_types, n_link, corner, box
+    return ll, link_types, corner, box
 
 
-def _labels(comm, domain, pos, ids, is_link, box, ll, n_link, shifted=None):
+def _labels(comm, domain, pos, ids, is_link, box, ll, shifted=None):
     """Steps 1-4: the FOF label (smallest linking-particle ID of the group) of each local
     particle, -1 for a secondary particle with no linking particle within ll; and the number of
     merge rounds. shifted: with open boundaries, the positions less the corner in the box of
@@ -189,9 +191,9 @@ def distributed_groups(comm, domain, pos, vel, mass, ids, ptype, box, b=0.2, min
     vel, mass, ids = np.asarray(vel, dtype=np.float64), np.asarray(mass, dtype=np.float64), np.asarray(ids)
     ptype = np.asarray(ptype, dtype=np.int64)
     box = None if box is None or not box > 0 else float(box)
-    ll, link_types, n_link, corner, box_ = _linking_length(comm, pos, ptype, box, b, types)
+    ll, link_types, corner, box_ = _linking_length(comm, pos, ptype, box, b, types)
     shifted = None if box is not None else pos - corner
-    label, rounds = _labels(comm, domain, pos, ids, np.isin(ptype, link_types), box_, ll, n_link, shifted)
+    label, rounds = _labels(comm, domain, pos, ids, np.isin(ptype, link_types), box_, ll, shifted)
     if shifted is not None:
         pos = shifted
     box = box_
