@@ -468,12 +468,14 @@ def main(args):
         raise UserError(f"fof: -b must be > 0, got {args.b}")
     if args.min_len < 1:
         raise UserError(f"fof: --min-len must be >= 1, got {args.min_len}")
-    data = formats.read_file(args.snapshot)
     if args.linking_length_abs is not None and not args.linking_length_abs > 0:
         raise UserError(f"fof: --linking-length-abs must be > 0, got {args.linking_length_abs}")
+    out = args.output or default_output(args.snapshot)
+    if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+        raise UserError(f"fof: cannot write {out}: the directory {os.path.dirname(os.path.abspath(out))} does not exist")
+    data = formats.read_file(args.snapshot)
     cat = group_catalogue(data, b=args.b, min_len=args.min_len, types=tuple(args.types),
                           linking_length=args.linking_length_abs)
-    out = args.output or default_output(args.snapshot)
     write_fof_tab(cat, out, data.header, double=args.double, parameters=data.parameters)
     largest = int(cat["GroupLen"][0]) if len(cat["GroupLen"]) else 0
     print(f"gadgetpy: wrote {out} ({len(cat['GroupLen'])} groups, {cat['Nids']} particles in groups, "

@@ -219,6 +219,9 @@ def test_command(tmp_path):
     assert fof.main(parser.parse_args([str(snap), "-b", repr(b)])) == 0
     header, back = fof.read_fof_tab(tmp_path / "fof_tab_007.hdf5")
     np.testing.assert_array_equal(back["GroupLen"], [216, 125, 64, 64])
+    # an output directory that does not exist: a clear error before any work (was a traceback)
+    with pytest.raises(fof.UserError, match="directory .*missing.* does not exist"):
+        fof.main(parser.parse_args([str(snap), "-o", str(tmp_path / "missing" / "fof.hdf5")]))
 
 
 @pytest.mark.parametrize("reverse", [False, True])
