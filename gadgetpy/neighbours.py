@@ -227,21 +227,25 @@ class NeighbourService:
 
 def _candidates(pos_t, radius, pos_s, box):
     """(target, source) candidate pairs: every source within radius of its target, and a few
-    more within the rounding margin (see RADIUS_PAD)."""
-    positive = radius[radius > 0]
-    if len(positive) == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    cell = float(np.median(positive))
+    more within the rounding margin (see RADIUS_PAD). A radius beyond the farthest any source can
+    be (half the box's diagonal; the diagonal of the particles' extent) is searched only that far
+    (every source is within it), an infinite one too; a NaN radius holds no pair."""
     if box is None:
         lo = np.minimum(pos_t.min(axis=0), pos_s.min(axis=0))
         hi = np.maximum(pos_t.max(axis=0), pos_s.max(axis=0))
-        scale = float(np.max(hi - lo))
-        pad = radius * (1.0 + RADIUS_PAD) + ABS_PAD * scale
+        scale, farthest = float(np.max(hi - lo)), float(np.linalg.norm(hi - lo))
+    else:
+        scale, farthest = float(np.max(box)), 0.5 * float(np.linalg.norm(box))
+    pad = np.fmin(radius, farthest) * (1.0 + RADIUS_PAD) + ABS_PAD * scale
+    pad = np.where(radius > 0, pad, 0.0)
+    if not np.any(pad > 0):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    cell = float(np.median(pad[pad > 0]))
+    if box is None:
         grid = Grid(pos_s, None, cell, bounds=(lo, hi))
     else:
-        pad = radius * (1.0 + RADIUS_PAD) + ABS_PAD * float(np.max(box))
         grid = Grid(pos_s, box, cell, window=float(pad.max()), window_of=pos_t)
-    return candidate_pairs(grid, pos_t, np.where(radius > 0, pad, 0.0))
+    return candidate_pairs(grid, pos_t, pad)
 
 
 def _field(name):

@@ -144,3 +144,9 @@ def test_the_grid_of_a_slab_covers_only_the_slab():
     got = set(zip(t.tolist(), s.tolist()))
     assert set(zip(*np.nonzero(r < R * (1 - 1e-9)))) <= got <= set(zip(*np.nonzero(r < R * (1 + 1e-9))))
     assert len(got) - 200 > 100  # pairs beyond the targets themselves
+
+
+def test_an_infinite_radius_sees_every_source_and_nan_none():
+    sim = _sim()
+    nb = NeighbourService(sim).search(np.arange(400, 403), [np.inf, np.nan, 0.1], source_type=0)
+    assert nb.count()[0] == 400 and nb.count()[1] == 0 and 0 < nb.count()[2] < 400
