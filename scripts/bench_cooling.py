@@ -17,7 +17,9 @@ compile is timed apart (first call).
 (params/cooling_box.yml on a 32^3 lattice, 64 neighbours; n_H = 1 cm^-3 from 1e6 K, no
 background, steps of t_cool(1e6 K) / 141, 32 all-active steps to t = 6e-4), run in this process
 with one numba thread after a warm-up run; per repeat the seconds of each part (sim.timings, the
-parts of cpu.txt) and the cooling share = cooling / whole run, medians of repeats. With --perf,
+parts of cpu.txt) and the cooling share = cooling / whole run, medians of repeats; also in CPU
+seconds (process time of the module's sub-grid slot over that of the whole run, which a loaded
+machine inflates less). With --perf,
 the same run as `gadgetpy run` under `perf stat -e instructions:u` with COOLING on and off: the
 user-space instructions the module adds, over those of the run with it (a count the machine's
 load does not move; the same lattice gives the same SPH work either way).
@@ -129,8 +131,20 @@ def run_share(a):
     print(f"gadgetpy of {os.path.dirname(os.path.dirname(gadgetpy.__file__))}")
     print(f"cooling box {a.lattice}^3 with SPH (64 neighbours), 32 steps; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} CPUs")
+    from gadgetpy.cooling.module import CoolingModule
+
+    subgrid = CoolingModule.subgrid
+    cool_cpu = [0.0]
+
+    def timed(self, sim, active, interval):  # the CPU seconds of the module's slot (process time)
+        c0 = time.process_time()
+        subgrid(self, sim, active, interval)
+        cool_cpu[0] += time.process_time() - c0
+
+    CoolingModule.subgrid = timed
     rows = []
     for rep in range(a.repeats + 1):  # the first run loads the kernels (and makes the ICs)
+        cool_cpu[0] = 0.0
         c0 = time.process_time()
         sim = Simulation.from_file(path, progress=False)
         sim.run()
@@ -138,15 +152,17 @@ def run_share(a):
         total = sim.wall_used()
         t = sim.timings
         if rep:
-            rows.append((total, cpu, t["cooling"], t["sph"], 0, sim.step))
-            print(f"# repeat {rep}: whole run {total:.2f} s wall ({cpu:.2f} s CPU), cooling {t['cooling']:.3f} s, "
-                  f"SPH {t['sph']:.3f} s, {sim.step} steps: cooling share {t['cooling'] / total:.4f}", flush=True)
+            rows.append((total, cpu, t["cooling"], t["sph"], cool_cpu[0], sim.step))
+            print(f"# repeat {rep}: whole run {total:.2f} s wall ({cpu:.2f} s CPU), cooling {t['cooling']:.3f} s "
+                  f"({cool_cpu[0]:.3f} s CPU), SPH {t['sph']:.3f} s, {sim.step} steps: cooling share "
+                  f"{t['cooling'] / total:.4f} (wall), {cool_cpu[0] / cpu:.4f} (CPU)", flush=True)
     r = np.array(rows)
     med = np.median(r, axis=0)
     n_updates = a.lattice**3 * med[5]
     print(f"median of {a.repeats}: whole run {med[0]:.2f} s, cooling {med[2]:.3f} s ({1e6 * med[2] / n_updates:.2f} us "
           f"per update), SPH {med[3]:.3f} s ({1e6 * med[3] / n_updates:.2f} us per particle-update); cooling share "
-          f"{np.median(r[:, 2] / r[:, 0]):.4f} of the run, {np.median(r[:, 2] / (r[:, 2] + r[:, 3])):.4f} of cooling + SPH")
+          f"{np.median(r[:, 2] / r[:, 0]):.4f} of the run, {np.median(r[:, 2] / (r[:, 2] + r[:, 3])):.4f} of cooling + SPH "
+          f"(wall, cpu.txt's parts); CPU: cooling {med[4]:.3f} s of {med[1]:.2f} s, share {np.median(r[:, 4] / r[:, 1]):.4f}")
     if a.perf:
         counts = {}
         for cooling in (True, False):

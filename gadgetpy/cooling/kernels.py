@@ -150,8 +150,14 @@ def solve_x(nH, y, c, p0, p1, p2, x0):
     g(x) = F(x) - x on [0, 1 + 2y]. F decreases with x (more electrons: more recombinations per
     photoionisation), so g has one root, |x - root| <= |g(x)|, and [x0, F(x0)] brackets it; secant
     steps with a bisection every fourth step converge whatever the start. Accepts x once
-    |g(x)| <= TOL_X x (or the bracket is that narrow). Returns (x, fH0, fHp, fHe0, fHep, fHepp)."""
+    |g(x)| <= TOL_X x (or the bracket is that narrow). Without photoionisation F does not depend on
+    x: one evaluation gives the root. Returns (x, fH0, fHp, fHe0, fHep, fHepp)."""
     xmax = 1.0 + 2.0 * y
+    if p0 == 0.0 and p1 == 0.0 and p2 == 0.0:
+        # collisional ionisation equilibrium (no photoionisation): the abundances do not depend on
+        # the electron abundance (KWH96 eqs. 33-38 with Gamma_gamma = 0), so F(x) is the root
+        r = fractions(1.0, nH, y, c, p0, p1, p2)
+        return r[0], r[1], r[2], r[3], r[4], r[5]
     x0 = min(max(x0, 0.0), xmax)
     r = fractions(x0, nH, y, c, p0, p1, p2)
     g0 = r[0] - x0
