@@ -39,7 +39,7 @@ TOL_CHANGE = 1e-4  # tolerance of the implicit solve: |R| below this fraction of
 TOL_H = 1e-11  # |ln u(T) - ln u| at which the temperature of given u is accepted
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def coefficients(T):
     """KWH96 Table 2 at temperature T [K].
 
@@ -83,7 +83,7 @@ def coefficients(T):
     return aHp, aHep, ad, aHepp, GeH0, GeHe0, GeHep, cH0, cHe0, cHep, cHp, cHepp, cff
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def coefficient_table(l0, dl, n):
     """coefficients() at log10 T = l0 + i dl, i < n: rows of 13 values (linear interpolation in log T of
     these is what the update kernels use; docs/cooling.md gives its error)."""
@@ -95,7 +95,7 @@ def coefficient_table(l0, dl, n):
     return tab
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def coefficients_at(T, lg, ctab, cg):
     """The KWH96 coefficients at T (lg = log10 T): linear interpolation in log10 T of the table ctab
     (grid cg = (log10 T of row 0, step)), or coefficients(T) itself outside the table or when ctab has
@@ -116,7 +116,7 @@ def coefficients_at(T, lg, ctab, cg):
             a[11] + d * (b[11] - a[11]), a[12] + d * (b[12] - a[12]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fractions(x, nH, y, c, p0, p1, p2):
     """KWH96 eqs. 33-38 for a given electron abundance x = n_e / n_H.
 
@@ -144,7 +144,7 @@ def fractions(x, nH, y, c, p0, p1, p2):
     return F, fH0, fHp, fHe0, fHep, fHepp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_x(nH, y, c, p0, p1, p2, x0):
     """Electron abundance in ionisation equilibrium at fixed T (rates c): the root of
     g(x) = F(x) - x on [0, 1 + 2y]. F decreases with x (more electrons: more recombinations per
@@ -204,7 +204,7 @@ def solve_x(nH, y, c, p0, p1, p2, x0):
     return bx, br[1], br[2], br[3], br[4], br[5]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def metal_lambda(lognH, logT, mtab, mg):
     """Lambda_Z / n_H^2 [erg cm^3 s^-1] at solar metallicity: bilinear in (log n_H, log T) of the
     log10 table, clamped at the table's edges (Grackle's Cloudy table, Smith et al. 2017)."""
@@ -223,7 +223,7 @@ def metal_lambda(lognH, logT, mtab, mg):
     return math.exp(2.302585092994046 * v)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def state_T(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
     """Equilibrium state at temperature T: returns (u [erg/g], heating - cooling [erg s^-1 cm^-3],
     x = n_e / n_H, n_HI / n_H, primordial cooling, metal cooling [erg s^-1 cm^-3])."""
@@ -249,7 +249,7 @@ def state_T(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
     return u, heat - cool - cz, x, fH0, cool, cz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def particle_setup(rho, zfac, par, mtab, mg):
     """n_H, log10 n_H, the Rahmati et al. (2013, eq. 14) self-shielding factor of the photo rates, and
     the metal cooling at T_CMB."""
@@ -265,22 +265,22 @@ def particle_setup(rho, zfac, par, mtab, mg):
     return nH, lognH, ss, mLcmb
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def state_u(u, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
     """Equilibrium state at specific energy u [erg/g]: the root in ln T of ln u(T) = ln u, bracketed
     by the temperatures of fully neutral and fully ionised gas. Returns (T, u(T), net rate, x, n_HI / n_H)."""
     y = par[1]
     xmax = 1.0 + 2.0 * y
     K = (par[2] - 1.0) * PROTONMASS / (BOLTZMANN * par[0])
-    lu = math.log(u)
-    lo = math.log(K * u / (1.0 + y + xmax))
-    hi = math.log(K * u / (1.0 + y))
     x0 = min(max(x0, 0.0), xmax)
     t0 = math.log(K * u / (1.0 + y + x0))
     s0 = state_T(math.exp(t0), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0)
-    h0 = math.log(s0[0]) - lu
-    if abs(h0) < TOL_H:
+    if abs(s0[0] - u) < TOL_H * u:  # |ln u(T) - ln u| < TOL_H (to 1e-22), without the logarithms
         return math.exp(t0), s0[0], s0[1], s0[2], s0[3]
+    lu = math.log(u)
+    lo = math.log(K * u / (1.0 + y + xmax))
+    hi = math.log(K * u / (1.0 + y))
+    h0 = math.log(s0[0]) - lu
     t1 = min(max(t0 - h0, lo), hi)
     s1 = state_T(math.exp(t1), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, s0[2])
     h1 = math.log(s1[0]) - lu
@@ -326,13 +326,13 @@ def state_u(u, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
     return math.exp(best_t), best[0], best[1], best[2], best[3]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _log_ratio(u, w):
     """ln(u / w) for the implicit solve's Q; nan where the target w is not positive (R is used there)."""
     return math.log(u / w) if w > 0.0 else math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _secant(t0, R0, Q0, t1, R1, Q1, fallback):
     """Root of the line through (t0, Q0) and (t1, Q1), or through the R values where a Q is nan
     (the fallback where the two values are equal)."""
@@ -341,7 +341,7 @@ def _secant(t0, R0, Q0, t1, R1, Q1, fallback):
     return t1 - R1 * (t1 - t0) / (R1 - R0) if R1 != R0 else fallback
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg):
     """Backward-Euler energy update of one particle [cgs]. Returns (u_new, x, n_HI / n_H).
 
@@ -478,7 +478,7 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     return max(bu, u_floor), bx, bf
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cool_particle(i, u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x, out_h):
     """One particle of cool_kernel: skipped particles get u + dt du (floored at u_floor) and the
     equilibrium abundances at that energy."""
@@ -494,7 +494,7 @@ def cool_particle(i, u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab
                                                 par, mtab, mg, ctab, cg)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cool_kernel(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x, out_h):
     """cool_one over flat arrays (cgs), one thread."""
     for i in range(u.shape[0]):
@@ -502,7 +502,7 @@ def cool_kernel(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg,
                       out_h)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def cool_kernel_threads(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x,
                         out_h):
     """cool_kernel over numba's threads. Each particle is independent, so the result does not depend on
@@ -512,7 +512,7 @@ def cool_kernel_threads(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, m
                       out_h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def state_u_kernel(u, rho, zfac, x0, par, mtab, mg, ctab, cg, out):
     """Per particle at specific energy u [erg/g]: out[:, 0..5] = T, net rate [erg s^-1 cm^-3], x,
     n_HI / n_H, n_H, net du/dt [erg g^-1 s^-1]."""
@@ -527,7 +527,7 @@ def state_u_kernel(u, rho, zfac, x0, par, mtab, mg, ctab, cg, out):
         out[i, 5] = lam / max(rho[i], 1e-30 * PROTONMASS / par[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def state_T_kernel(T, nH, zfac, par, mtab, mg, ctab, cg, out):
     """Per point at temperature T [K] and n_H [cm^-3]: out[:, 0..10] = x, n_HI, n_HII (per n_H),
     n_HeI, n_HeII, n_HeIII (per n_He), heating, primordial cooling, metal cooling
