@@ -194,8 +194,9 @@ class Outputs:
         self.comm.barrier()
 
     def _outputs_due(self):
-        """Write the snapshots due at the current time: a sync point where every particle's step
-        ends (steps are cut to end at output times), so positions and velocities are synchronised."""
+        """Write the snapshots due at the current time, a sync point: the active particles are
+        synchronised there, the others drifted and predicted (snapshots inside a step are written
+        by Stepping._drift_to_outputs)."""
         while self.next_output < len(self.outputs) and self.outputs[self.next_output] <= self.ti:
             self.write_snapshot(self.time.t)
             self.next_output += 1

@@ -335,6 +335,7 @@ class Simulation(Stepping, Outputs):
             step_start = wallclock.perf_counter()
             ti_next = self._next_sync_point()
             ti_prev = self.ti
+            self._drift_to_outputs(ti_next)
             self._drift(self.ti, ti_next)
             self.ti = ti_next
             self.time.ti = ti_next

@@ -132,12 +132,8 @@ class Stepping:
                 limit[smaller] = dts[smaller]
                 source[smaller] = k
         ticks = self.integrator.ticks_for(limit, self.ti, self.time.a)
-        # synchronisation at output times: no step may straddle the next output, so that every
-        # particle is active there and the snapshot holds a synchronised leapfrog state
-        k = int(np.searchsorted(self.outputs, self.ti, side="right"))
-        if k < len(self.outputs):
-            room = int(self.outputs[k]) - self.ti
-            ticks = np.minimum(ticks, 1 << (room.bit_length() - 1))
+        # outputs do not cut the steps (GADGET-4): a snapshot inside a step is written from the
+        # particles drifted and predicted to its time (Stepping._drift_to_outputs)
         ticks = Integrator.align(ticks, self.ti)
         step = ticks * self.timeline.interval  # in the time variable (d ln a if comoving)
         too_small = (ticks == 0) | (step < self.params["MinSizeTimestep"])
@@ -166,6 +162,19 @@ class Stepping:
         p = self.particles
         ti_next = int((p.ti_begin + p.ti_step).min()) if p.n else TIMEBASE
         ti_next = int(self.comm.min(np.int64(ti_next)))
-        if self.next_output < len(self.outputs):  # with no particles, outputs still happen
-            ti_next = min(ti_next, int(self.outputs[self.next_output]))
         return min(ti_next, TIMEBASE)
+
+    def _drift_to_outputs(self, ti_next):
+        """Snapshots due before the next sync point ti_next, as GADGET-4 writes them: every particle
+        drifted to the output time (positions with the leapfrog's velocity, predicted velocities
+        and the modules' predicted variables), no step cut and no force computed there. The drift
+        to ti_next then goes on from the output time. (An output at ti_next itself is written
+        after that step, by _outputs_due.)"""
+        while self.next_output < len(self.outputs) and int(self.outputs[self.next_output]) < ti_next:
+            ti_out = int(self.outputs[self.next_output])
+            if ti_out > self.ti:
+                self._drift(self.ti, ti_out)
+                self.ti = ti_out
+                self.time.ti = ti_out
+            self.write_snapshot(self.time.t)
+            self.next_output += 1

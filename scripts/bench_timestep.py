@@ -49,7 +49,7 @@ def run(eta, workdir):
 
     def record(sim):  # the test particle's synchronised state, right after its closing half kick
         original(sim)
-        if 1 in sim.active:
+        if 1 in sim.active.index:
             p = sim.particles
             dx, dv = p.pos[1] - p.pos[0], p.vel[1] - p.vel[0]
             energies.append(0.5 * dv @ dv - 1.0 / math.sqrt(dx @ dx))

@@ -77,15 +77,19 @@ def make_run(tmp_path, gas=False, **extra):
     return write_params(tmp_path / "p.yml", **values), pos, vel, ids, ptype
 
 
+def read_state(snap, ptype):
+    """Time, positions and velocities of a snapshot, in ID order."""
+    with h5py.File(snap, "r") as f:
+        order = np.argsort(f[f"PartType{ptype}/ParticleIDs"][...])
+        return (f["Header"].attrs["Time"], f[f"PartType{ptype}/Coordinates"][...][order],
+                f[f"PartType{ptype}/Velocities"][...][order])
+
+
 def check_exact(tmp_path, pos, vel, ids, ptype, count, ulps=0):
     snaps = sorted(glob.glob(str(tmp_path / "out" / "snapshot_*.hdf5")))
     assert len(snaps) == count
     for snap in snaps:
-        with h5py.File(snap, "r") as f:
-            t = f["Header"].attrs["Time"]
-            order = np.argsort(f[f"PartType{ptype}/ParticleIDs"][...])
-            spos = f[f"PartType{ptype}/Coordinates"][...][order]
-            svel = f[f"PartType{ptype}/Velocities"][...][order]
+        t, spos, svel = read_state(snap, ptype)
         if ulps == 0:
             np.testing.assert_array_equal(spos, pos + vel * t + 0.5 * G_FIELD * t * t)
             np.testing.assert_array_equal(svel, vel + G_FIELD * t)
@@ -95,24 +99,51 @@ def check_exact(tmp_path, pos, vel, ids, ptype, count, ulps=0):
             np.testing.assert_allclose(svel, vel + G_FIELD * t, rtol=0, atol=ulps * 2.2e-16)
 
 
+def _step_of(ids, t):
+    """The step of each particle of ConstantForce at time t (A's step is 1/4 until its sync point
+    at 0.25, 1/256 after; MaxSizeTimestep 0.5 caps nothing)."""
+    dt = np.choose((ids % 3).astype(int), [1 / 8, 1 / 32, 1 / 128]).astype(float)
+    dt[ids == 1] = 1 / 256 if t >= 0.25 else 1 / 4
+    dt[(ids == 2) | (ids == 3)] = 0.5
+    return dt
+
+
 @pytest.mark.parametrize("between", [0.125, 0.3])
-def test_outputs_are_synchronisation_points(tmp_path, with_test_module, between):
-    """Outputs every 1/8 (or at 0.3, 0.6, 0.9, off the power-of-two grid) cut the long steps so
-    that every particle ends a step there: the snapshots hold the exact uniformly accelerated
-    motion (the leapfrog of a constant force is exact; dyadic values leave no round-off; 0.3 is
-    rounded to the 2^-29 timeline, where products need up to ~60 bits: a few ulps remain).
-    With outputs at 0.3, 0.6, 0.9 a fifth snapshot is written at TimeMax = 1, as GADGET does."""
-    params, pos, vel, ids, ptype = make_run(tmp_path, TimeBetSnapshot=between)
-    sim = simulation.Simulation.from_file(params, progress=False)
-    sim.run()
-    check_exact(tmp_path, pos, vel, ids, ptype, 9 if between == 0.125 else 5, 0 if between == 0.125 else 8)
-    last = sorted(glob.glob(str(tmp_path / "out" / "snapshot_*.hdf5")))[-1]
-    with h5py.File(last, "r") as f:
+def test_outputs_are_drifted_not_synchronised(tmp_path, with_test_module, between):
+    """Outputs every 1/8 (or at 0.3, 0.6, 0.9, off the power-of-two grid) do not cut the steps
+    (GADGET-4): the run takes exactly the force computations of a run with no output between 0
+    and 1, and ends in the same bits. A snapshot inside a particle's step [t_i, t_i + dt] holds it
+    drifted with the leapfrog's velocity v(t_i) + a dt / 2 and its velocity predicted to the output
+    time: for a constant force x(t) + a tau (dt - tau) / 2 (tau = t - t_i; the leapfrog's
+    interpolant) and v(t) exactly. Dyadic values leave no round-off at 1/8; 0.3 is rounded to the
+    2^-29 timeline, where products need up to ~60 bits: a few ulps remain. With outputs at 0.3,
+    0.6, 0.9 a fifth snapshot is written at TimeMax = 1, as GADGET does."""
+    runs = {}
+    for name, every in (("outputs", between), ("none", 1.0)):
+        d = tmp_path / name
+        d.mkdir()
+        params, pos, vel, ids, ptype = make_run(d, TimeBetSnapshot=every)
+        sim = simulation.Simulation.from_file(params, progress=False)
+        sim.run()
+        runs[name] = (sim.modules[0].active_log, sim.particles.pos.copy(), sim.particles.vel.copy())
+    assert runs["outputs"][0] == runs["none"][0]  # the same steps, the same active sets
+    np.testing.assert_array_equal(runs["outputs"][1], runs["none"][1])
+    np.testing.assert_array_equal(runs["outputs"][2], runs["none"][2])
+    snaps = sorted(glob.glob(str(tmp_path / "outputs" / "out" / "snapshot_*.hdf5")))
+    assert len(snaps) == (9 if between == 0.125 else 5)
+    ulps = 0 if between == 0.125 else 8
+    drifted = 0
+    for snap in snaps:
+        t, spos, svel = read_state(snap, ptype)
+        dt = _step_of(ids, t - 1e-12)  # the step the particle is in (A's is 1/4 up to 0.25)
+        tau = t - np.floor(t / dt + 1e-9) * dt
+        drifted += int(np.count_nonzero(tau > 0))
+        want = pos + vel * t + 0.5 * G_FIELD * t * t + G_FIELD * (tau * (dt - tau) / 2)[:, None]
+        np.testing.assert_allclose(spos, want, rtol=0, atol=max(ulps, 1) * 3.6e-15 if ulps else 0)
+        np.testing.assert_allclose(svel, vel + G_FIELD * t, rtol=0, atol=ulps * 2.2e-16)
+    assert drifted > 0  # (particles inside their steps at some outputs: B and C at 1/8, ...)
+    with h5py.File(snaps[-1], "r") as f:
         assert f["Header"].attrs["Time"] == 1.0
-    log = sim.modules[0].active_log
-    for t_out in np.arange(0, 1.0001, between):
-        t_tick = sim.timeline.time(sim.timeline.ti_of(t_out))
-        assert any(abs(t - t_tick) < 1e-15 and len(active) == len(ids) for t, active in log)
 
 
 def test_mixed_bins_keep_the_leapfrog_exact(tmp_path, with_test_module):
