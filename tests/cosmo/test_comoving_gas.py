@@ -190,7 +190,7 @@ def test_gas_pancake_shocks_after_caustic_formation(tmp_path, monkeypatch):
 
 
 def test_comoving_gas_restart_equals_continuous_run(tmp_path):
-    """A comoving SPH + gravity run stopped every 25 steps and resumed from its restart files ends
+    """A comoving SPH + gravity run stopped every quarter of its steps and resumed from its restart files ends
     on the same bits as the uninterrupted one: the 8^3 gas pancake from a = 0.4 (z = 1.5, just
     before the gas shocks) to 0.55, hierarchical steps and limiter wake-ups in the shock. The
     comoving state of the module (the SPH accelerations h and their scale s) are fields of the
@@ -204,6 +204,8 @@ def test_comoving_gas_restart_equals_continuous_run(tmp_path):
     sim = Simulation.from_file(params, progress=False)
     sim.run()
     assert len(set(sim.particles.ti_step.tolist())) >= 3  # hierarchical steps
+    every = sim.step // 4  # four segments or five (outputs no longer cut the steps: fewer of them)
+    assert every >= 5
 
     def snapshots():
         out = {}
@@ -216,10 +218,10 @@ def test_comoving_gas_restart_equals_continuous_run(tmp_path):
     full = snapshots()
     for path in glob.glob(str(tmp_path / "out" / "snapshot_*.hdf5")):
         os.remove(path)
-    status = Simulation.from_file(params, progress=False, max_steps=25).run()
+    status = Simulation.from_file(params, progress=False, max_steps=every).run()
     segments = 1
     while status == "stopped":
-        status = Simulation(loader.load(params), restart_run=True, progress=False, max_steps=25).run()
+        status = Simulation(loader.load(params), restart_run=True, progress=False, max_steps=every).run()
         segments += 1
     assert segments >= 3
     again = snapshots()
