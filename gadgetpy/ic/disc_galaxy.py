@@ -29,7 +29,8 @@ Forces of the model (what the velocities are set from):
 Velocities (MakeDisk's Jeans moments, SDH05 sect. 2.3; Springel & White 1999):
 - halo and bulge: isotropic Gaussians of the spherical Jeans dispersion
   sigma^2(r) = (1 / rho) int_r^rmax rho G M_tot(<r') / r'^2 dr' in the total enclosed mass (the
-  discs counted as spheres of their cylindrical enclosed mass), capped below 0.95 v_esc.
+  discs' mass inside the sphere: their monopole; the cylinder's mass, an earlier version, made the
+  bulge's outer half expand by 13% in 25 Myr), capped below 0.95 v_esc.
 - the mean rotation of stars and gas uses the radial pull at the particle's height, R |F_R(R, z)|
   (the discs' from the same quadrature, each mode damped by int rho(z') e^(-k|z - z'|) dz' / Sigma):
   the midplane v_c at |z| ~ z0 overestimates it by ~5% and set the whole disc breathing.
@@ -126,6 +127,7 @@ class DiscModel:
         self._grid = None
         self._disc_table = None
         self._rz_table = None
+        self._msph_table = None
 
     # ------------------------------------------------------------------ the model's mass and forces
     def sigma_star(self, R):
@@ -141,6 +143,24 @@ class DiscModel:
         mb = self.m_bulge * hernquist_mass_fraction(np.minimum(r, self.rmax_halo), self.a_bulge) \
             if self.m_bulge > 0 else 0.0
         return mh + mb
+
+    def disc_mass_sph(self, r):
+        """Stellar + gas disc mass inside the sphere of radius r (the discs' monopole: what the
+        spherical Jeans equation of halo and bulge takes), integrated over the model's density on a
+        (R, z) grid: M(<r) = int_0^r dR 2 pi R Sigma(R) F_z(sqrt(r^2 - R^2)), F_z the layer's mass
+        fraction within |z| (tanh for sech^2; the gas as thin)."""
+        if self._msph_table is None:
+            rt = np.exp(np.linspace(np.log(1e-3 * self.rd), np.log(60 * max(self.rd, self.rg)), 300))
+            m = np.empty(len(rt))
+            for i, rr in enumerate(rt):
+                R = rr * (1 - np.cos(np.linspace(0, np.pi / 2, 400)))  # denser near R = r
+                zmax = np.sqrt(np.maximum(rr * rr - R * R, 0.0))
+                f = 2 * np.pi * R * (self.sigma_star(R) * np.tanh(zmax / self.z0) + self.sigma_gas(R))
+                m[i] = np.trapezoid(f, R)
+            self._msph_table = (rt, m)
+        rt, m = self._msph_table
+        r = np.asarray(r, dtype=np.float64)
+        return np.interp(r, rt, m, left=0.0, right=self.m_star + self.m_gas)
 
     def disc_mass_cyl(self, R):
         """Stellar + gas disc mass inside cylindrical radius R (a sphere's stand-in in the halo's Jeans)."""
@@ -295,7 +315,7 @@ class DiscModel:
             m, a, rmax = self.m_bulge, self.a_bulge, self.rmax_halo
         r = np.exp(np.linspace(np.log(1e-4 * a), np.log(rmax), 4000))
         rho = m * a / (2 * np.pi * r * (r + a)**3)
-        mtot = self.spheres_mass(r) + self.disc_mass_cyl(r)
+        mtot = self.spheres_mass(r) + self.disc_mass_sph(r)
         integrand = rho * self.G * mtot / r**2 * r  # d r = r d ln r
         lnr = np.log(r)
         cum = np.concatenate(([0.0], np.cumsum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(lnr))))
