@@ -1,0 +1,150 @@
+#!/usr/bin/env python
+"""Equilibrium of the disc galaxy without sub-grid physics (params/disc-galaxy-adiabatic.yml):
+the stellar disc's surface density profile and velocity dispersions in annuli, the last snapshot
+against the first (the ICs of gadgetpy ic disc-galaxy).
+
+    gadgetpy run params/disc-galaxy-adiabatic.yml
+    python scripts/disc_equilibrium_check.py output_disc_galaxy_adiabatic [--plot docs/disc_equilibrium.png]
+
+Per annulus of the stellar disc (type 2; centre and plane from its own particles), Sigma_*, sigma_z,
+sigma_R (and, for information, the gas's Sigma_gas). Tolerances, derived for this N:
+- Sigma_*: 3 sqrt(1 / n_0 + 1 / n_1), the Poisson error of the two annulus counts (the same
+  particles move between annuli, so an equilibrium changes less than two independent draws).
+- sigma: 3 sqrt(1 / (2 n_0) + 1 / (2 n_1)) (the error of a dispersion from n Gaussian draws) plus
+  the two-body heating expected in the elapsed time t, sqrt(1 + Delta sigma^2 / sigma_0^2) - 1 with
+  Delta sigma^2 = sum_c G^2 m_c rho_c ln Lambda t / (0.34 sigma_c) over the halo and the disc
+  particles (Binney & Tremaine 2008 eq. 1.38: after one relaxation time 0.34 sigma^3 / (G^2 m rho
+  ln Lambda) a star's velocity has changed by ~ sigma_c; rho_c, sigma_c of the model at the annulus'
+  midplane, ln Lambda = ln(R / epsilon)): the heating by halo particles 11 times the disc
+  particles' mass (Lacey & Ostriker 1985) is a property of the resolution, not of the ICs; a drop
+  of the dispersion is held to the sampling bound only.
+Verdict FAILED when any change exceeds its tolerance, or with fewer than two snapshots.
+"""
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+sys.path.insert(0, HERE)
+
+from disc_common import cylindrical, disc_frame, read, snapshots  # noqa: E402
+from verdict import refuse, report  # noqa: E402
+
+
+def profile(path, edges, scale):
+    s, t, units = read(path, 2)
+    g, _, _ = read(path, 0)
+    c, v, axis = disc_frame(s["Coordinates"], s["Velocities"], s["Masses"], scale)
+    R, z, vR, vphi, vz = cylindrical(s["Coordinates"], s["Velocities"], c, v, axis)
+    Rg, zg, _, _, _ = cylindrical(g["Coordinates"], g["Velocities"], c, v, axis)
+    rows = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = (R >= lo) & (R < hi) & (np.abs(z) < 5 * scale)
+        n = int(sel.sum())
+        area = math.pi * (hi * hi - lo * lo)
+        gs = (Rg >= lo) & (Rg < hi) & (np.abs(zg) < 5 * scale)
+        rows.append({"n": n, "sigma": s["Masses"][sel].sum() / area, "sz": np.std(vz[sel]) if n > 1 else 0.0,
+                     "sR": np.std(vR[sel]) if n > 1 else 0.0, "vphi": np.mean(vphi[sel]) if n else 0.0,
+                     "gas": g["Masses"][gs].sum() / area, "ngas": int(gs.sum())})
+    return t, rows
+
+
+def relaxation_heating(model, R, t, eps):
+    """Delta sigma^2 from two-body encounters with halo and disc particles over time t at radius R
+    (see the module docstring), for the model of the run's ICs."""
+    from gadgetpy.ic.disc_galaxy import hernquist_mass_fraction  # noqa: F401
+
+    G = model.G
+    rho_h = model.m_halo * model.a_halo / (2 * math.pi * R * (R + model.a_halo)**3)
+    rg, sig2, _ = model.spherical_jeans("halo")
+    sig_h = math.sqrt(np.interp(math.log(R), np.log(rg), sig2)) * math.sqrt(3)  # 3D
+    rho_d = model.sigma_star(R) / (2 * model.z0)
+    g = model.grid()
+    sig_d = math.sqrt(3 * np.interp(math.log(R), g["lnR"], g["sigz2_mean"]))
+    lnL = math.log(max(R / eps, 2.0))
+    return (G * G * model.m_halo_sampled / args_n["halo"] * rho_h * lnL * t / (0.34 * sig_h)
+            + G * G * model.m_star / args_n["disc"] * rho_d * lnL * t / (0.34 * sig_d))
+
+
+args_n = {}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("outdir", help="OutputDir of the run (snapshot_NNN.hdf5)")
+    ap.add_argument("--scale", type=float, default=3.5, help="disc scale length R_d of the ICs [kpc] (default 3.5)")
+    ap.add_argument("--ic-options", default="--seed 1",
+                    help="the disc-galaxy options of the ICs (for the model's densities in the heating bound)")
+    ap.add_argument("--softening", type=float, default=0.1, help="softening for ln Lambda (default 0.1)")
+    ap.add_argument("--plot", help="write the profiles to this PNG")
+    a = ap.parse_args(argv)
+    names = snapshots(a.outdir)
+    if len(names) < 2:
+        return refuse(f"{a.outdir}: fewer than two snapshots, nothing to compare")
+    import argparse as _ap
+
+    from gadgetpy.ic import disc_galaxy
+
+    p = _ap.ArgumentParser()
+    disc_galaxy.add_arguments(p)
+    icargs = p.parse_args(a.ic_options.split())
+    model = disc_galaxy.model_from_args(icargs)
+    args_n.update(halo=icargs.n_halo, disc=icargs.n_disc)
+    edges = np.array([0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0]) * a.scale
+    t0, first = profile(names[0], edges, a.scale)
+    profiles = [profile(n, edges, a.scale) for n in names]
+    t1, last = profiles[-1]
+    dt = t1 - t0
+    vc_rd = math.sqrt(model.vc2(a.scale))
+    vc_2rd = math.sqrt(model.vc2(2 * a.scale))
+    print(f"{a.outdir}: {len(names)} snapshots, t = {t0:g} .. {t1:g} = {dt / (2 * math.pi * a.scale / vc_rd):.2f} "
+          f"rotations at R_d, {dt / (4 * math.pi * a.scale / vc_2rd):.2f} at 2 R_d")
+    print(f"  {'R [kpc]':>12} {'n0':>5} {'n1':>5} {'Sigma0':>9} {'Sigma1':>9} {'sz0':>6} {'sz1':>6} {'sR0':>6} "
+          f"{'sR1':>6} {'vphi0':>6} {'vphi1':>6} {'gas0':>9} {'gas1':>9} heat_bound")
+    checks = []
+    for lo, hi, r0, r1 in zip(edges[:-1], edges[1:], first, last):
+        Rm = 0.5 * (lo + hi)
+        heat = relaxation_heating(model, Rm, dt, a.softening)
+        print(f"  {lo:5.2f}-{hi:5.2f} {r0['n']:5d} {r1['n']:5d} {r0['sigma']:9.3e} {r1['sigma']:9.3e} {r0['sz']:6.1f} "
+              f"{r1['sz']:6.1f} {r0['sR']:6.1f} {r1['sR']:6.1f} {r0['vphi']:6.1f} {r1['vphi']:6.1f} {r0['gas']:9.3e} "
+              f"{r1['gas']:9.3e} {math.sqrt(heat):6.1f} km/s")
+        tol = 3 * math.sqrt(1 / max(r0["n"], 1) + 1 / max(r1["n"], 1))
+        checks.append((f"Sigma_* {lo:.2f}-{hi:.2f} kpc", "first snapshot, Poisson of counts",
+                       r1["sigma"], r1["sigma"] / r0["sigma"] - 1, tol))
+        noise = 3 * math.sqrt(1 / (2 * max(r0["n"], 1)) + 1 / (2 * max(r1["n"], 1)))
+        for key, name in (("sz", "sigma_z"), ("sR", "sigma_R")):
+            change = r1[key] / r0[key] - 1
+            up = math.sqrt(1 + heat / r0[key]**2) - 1
+            checks.append((f"{name} {lo:.2f}-{hi:.2f} kpc", "first snapshot, noise + 2-body heating", r1[key], change,
+                           noise + (up if change > 0 else 0.0)))
+    if a.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        Rm = 0.5 * (edges[:-1] + edges[1:])
+        fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+        for (t, rows) in profiles[::max(1, len(profiles) // 4)] + [profiles[-1]]:
+            ax[0].semilogy(Rm, [r["sigma"] * 1e4 for r in rows], "o-", label=f"stars t = {t:.2f}")
+            ax[0].semilogy(Rm, [r["gas"] * 1e4 for r in rows], "s--", alpha=0.6, label=f"gas t = {t:.2f}")
+            ax[1].plot(Rm, [r["sz"] for r in rows], "o-", label=f"sigma_z t = {t:.2f}")
+            ax[1].plot(Rm, [r["sR"] for r in rows], "s--", alpha=0.6, label=f"sigma_R t = {t:.2f}")
+        ax[0].set_xlabel("R [kpc]")
+        ax[0].set_ylabel("Sigma [Msun / pc^2]")
+        ax[1].set_xlabel("R [kpc]")
+        ax[1].set_ylabel("velocity dispersion [km/s]")
+        ax[0].legend(fontsize=6)
+        ax[1].legend(fontsize=6)
+        fig.suptitle("disc galaxy, gravity + adiabatic SPH (time in 0.978 Gyr)")
+        fig.tight_layout()
+        fig.savefig(a.plot, dpi=90)
+    return report("disc equilibrium: last snapshot against the first", checks)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
