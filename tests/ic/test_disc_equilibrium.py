@@ -3,7 +3,9 @@ params/disc-galaxy-adiabatic.yml (gravity + adiabatic SPH, 42000 particles, 3.7 
 run from a clean directory, then scripts/disc_equilibrium_check.py: the stellar surface density
 in annuli of 0.5 - 4 R_d within the Poisson error of the counts and the velocity dispersions
 within the sampling error plus the two-body heating expected for this N (the script's docstring
-derives both). Slow: about an hour of one core."""
+derives both). Slow: about 4100 steps; at the 0.4 - 0.8 steps/s measured on a machine at load
+average 20 that is 1.5 - 3 hours (not run to the end in the session that wrote it; its partial
+runs are in docs/disc_galaxy.md)."""
 import os
 import shutil
 import subprocess
