@@ -36,147 +36,160 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz
                  hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                  h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed,
                  nthreads):
+    # a thin parallel shell over blocks of target cells; the work is in the serial _density_block
+    # (numba's parfor passes on the whole loop body cost three quarters of its compile time)
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
-    w0 = w_dw(kid, 0.0)[0]
     for b in prange(nblocks):
-        bx, by, bz, bidx, cj, cr2 = alloc_buffers(2048)
-        dummy = np.zeros(1)
-        for t in range(b * nt // nblocks, (b + 1) * nt // nblocks):
-            c = tcells[t]
+        _density_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, nc, cs, box, periodic, start,
+                       x, y, z, vx, vy, vz, mass, weight, active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
+                       h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status,
+                       rneed)
+
+
+@njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
+def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, weight,
+                   active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
+                   h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed):
+    """The density loop over the target cells tcells[t_begin:t_end] (one thread's block)."""
+    w0 = w_dw(kid, 0.0)[0]
+    bx, by, bz, bidx, cj, cr2 = alloc_buffers(2048)
+    dummy = np.zeros(1)
+    for t in range(t_begin, t_end):
+        c = tcells[t]
+        m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
+                         bidx)
+        if m < 0:
+            bx, by, bz, bidx, cj, cr2 = alloc_buffers(-m + 64)
             m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
                              bidx)
-            if m < 0:
-                bx, by, bz, bidx, cj, cr2 = alloc_buffers(-m + 64)
-                m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
-                                 bidx)
-            for i in range(start[c], start[c + 1]):
-                if not active[i]:
-                    continue
-                xi = x[i]
-                yi = y[i]
-                zi = z[i]
-                r_c = rc[i]
-                r_c2 = r_c * r_c
-                # branch-free candidate list: write every index, advance by the comparison
-                nn = 0
-                for k in range(m):
-                    dx = bx[k] - xi
-                    dy = by[k] - yi
-                    dz = bz[k] - zi
-                    r2 = dx * dx + dy * dy + dz * dz
-                    cj[nn] = k
-                    cr2[nn] = r2
-                    nn += r2 < r_c2
-                # --- h iteration on the candidate list
-                h = min(max(hguess[i], hmin), r_c)
-                lo = 0.0
-                hi = r_c
-                hi_known = False
-                st = NO_CONVERGENCE
-                need = 0.0
-                for it in range(MAX_ITER):
-                    hinv = 1.0 / h
-                    s = 0.0
-                    sd = 0.0
-                    for k in range(nn):
-                        q = math.sqrt(cr2[k]) * hinv
-                        w, dw = w_dw(kid, q)
-                        s += w
-                        sd += q * dw
-                    nh = FOUR_PI_3 * s
-                    dndh = -FOUR_PI_3 * sd * hinv
-                    g = nh - ndes
-                    if abs(g) <= dev or (g > 0.0 and h <= hmin):
-                        st = OK
-                        break
-                    if g < 0.0:
-                        lo = h
-                    else:
-                        hi = h
-                        hi_known = True
-                    if not hi_known and h >= r_c:
-                        # the solution lies beyond the candidate radius: extrapolate with
-                        # N ~ h^3 and ask for a new gather
-                        est = h * (ndes / max(nh, 1.0)) ** (1.0 / 3.0)
-                        need = min(max(1.15 * est, 1.26 * r_c), 4.0 * r_c)
-                        st = NEED_RADIUS
-                        break
-                    hn = h - g / dndh if dndh > 0.0 else -1.0
-                    if not (hn > lo and hn < hi):
-                        if hi_known:
-                            hn = 0.5 * (lo + hi)
-                        else:
-                            hn = min(1.26 * h, r_c)
-                    hn = max(hn, hmin)
-                    if hi_known and hi - lo <= 1e-15 * hi:
-                        break
-                    h = hn
-                # --- final sums at the converged h
+        for i in range(start[c], start[c + 1]):
+            if not active[i]:
+                continue
+            xi = x[i]
+            yi = y[i]
+            zi = z[i]
+            r_c = rc[i]
+            r_c2 = r_c * r_c
+            # branch-free candidate list: write every index, advance by the comparison
+            nn = 0
+            for k in range(m):
+                dx = bx[k] - xi
+                dy = by[k] - yi
+                dz = bz[k] - zi
+                r2 = dx * dx + dy * dy + dz * dz
+                cj[nn] = k
+                cr2[nn] = r2
+                nn += r2 < r_c2
+            # --- h iteration on the candidate list
+            h = min(max(hguess[i], hmin), r_c)
+            lo = 0.0
+            hi = r_c
+            hi_known = False
+            st = NO_CONVERGENCE
+            need = 0.0
+            for it in range(MAX_ITER):
                 hinv = 1.0 / h
-                hinv3 = hinv * hinv * hinv
-                hinv4 = hinv3 * hinv
-                rho = 0.0
-                drho = 0.0
-                nsum = 0.0
-                dnsum = 0.0
-                dvx = 0.0
-                cx = 0.0
-                cy = 0.0
-                cz = 0.0
-                ysum = 0.0
-                dysum = 0.0
-                vxi = vx[i]
-                vyi = vy[i]
-                vzi = vz[i]
+                s = 0.0
+                sd = 0.0
                 for k in range(nn):
-                    r2 = cr2[k]
-                    r = math.sqrt(r2)
-                    q = r * hinv
+                    q = math.sqrt(cr2[k]) * hinv
                     w, dw = w_dw(kid, q)
-                    kk = cj[k]
-                    j = bidx[kk]
-                    mj = mass[j]
-                    rho += mj * w
-                    dwh = -(3.0 * w + q * dw)  # h^4 dW/dh
-                    drho += mj * dwh
-                    nsum += w
-                    dnsum += dwh
-                    if want_y:
-                        ysum += mj * weight[j] * w
-                        dysum += mj * weight[j] * dwh
-                    rinv = 1.0 / r if r2 > 0.0 else 0.0
-                    fac = mj * dw * rinv  # * hinv4 later
-                    dx = xi - bx[kk]
-                    dy = yi - by[kk]
-                    dz = zi - bz[kk]
-                    ux = vxi - vx[j]
-                    uy = vyi - vy[j]
-                    uz = vzi - vz[j]
-                    dvx += fac * (dx * ux + dy * uy + dz * uz)
-                    cx += fac * (dz * uy - dy * uz)
-                    cy += fac * (dx * uz - dz * ux)
-                    cz += fac * (dy * ux - dx * uy)
-                rho *= hinv3
-                drho *= hinv4
-                # Dehnen & Aly (2012) self-contribution correction (bias = 0 for the splines)
-                rho -= bias * mass[i] * w0 * hinv3
-                drho += 3.0 * bias * mass[i] * w0 * hinv4
-                h_out[i] = h
-                rho_out[i] = rho
-                f_out[i] = 1.0 / (1.0 + h * drho / (3.0 * rho)) if rho > 0.0 else 1.0
-                divv_out[i] = -dvx * hinv4 / rho
-                curl_out[i] = math.sqrt(cx * cx + cy * cy + cz * cz) * hinv4 / rho
-                nngb_out[i] = FOUR_PI_3 * nsum
+                    s += w
+                    sd += q * dw
+                nh = FOUR_PI_3 * s
+                dndh = -FOUR_PI_3 * sd * hinv
+                g = nh - ndes
+                if abs(g) <= dev or (g > 0.0 and h <= hmin):
+                    st = OK
+                    break
+                if g < 0.0:
+                    lo = h
+                else:
+                    hi = h
+                    hi_known = True
+                if not hi_known and h >= r_c:
+                    # the solution lies beyond the candidate radius: extrapolate with
+                    # N ~ h^3 and ask for a new gather
+                    est = h * (ndes / max(nh, 1.0)) ** (1.0 / 3.0)
+                    need = min(max(1.15 * est, 1.26 * r_c), 4.0 * r_c)
+                    st = NEED_RADIUS
+                    break
+                hn = h - g / dndh if dndh > 0.0 else -1.0
+                if not (hn > lo and hn < hi):
+                    if hi_known:
+                        hn = 0.5 * (lo + hi)
+                    else:
+                        hn = min(1.26 * h, r_c)
+                hn = max(hn, hmin)
+                if hi_known and hi - lo <= 1e-15 * hi:
+                    break
+                h = hn
+            # --- final sums at the converged h
+            hinv = 1.0 / h
+            hinv3 = hinv * hinv * hinv
+            hinv4 = hinv3 * hinv
+            rho = 0.0
+            drho = 0.0
+            nsum = 0.0
+            dnsum = 0.0
+            dvx = 0.0
+            cx = 0.0
+            cy = 0.0
+            cz = 0.0
+            ysum = 0.0
+            dysum = 0.0
+            vxi = vx[i]
+            vyi = vy[i]
+            vzi = vz[i]
+            for k in range(nn):
+                r2 = cr2[k]
+                r = math.sqrt(r2)
+                q = r * hinv
+                w, dw = w_dw(kid, q)
+                kk = cj[k]
+                j = bidx[kk]
+                mj = mass[j]
+                rho += mj * w
+                dwh = -(3.0 * w + q * dw)  # h^4 dW/dh
+                drho += mj * dwh
+                nsum += w
+                dnsum += dwh
                 if want_y:
-                    # the same self-contribution correction as the density's
-                    ysum -= bias * mass[i] * weight[i] * w0
-                    dysum += 3.0 * bias * mass[i] * weight[i] * w0
-                y_out[i] = ysum * hinv3
-                dydh_out[i] = dysum * hinv4
-                dndh_out[i] = dnsum * hinv4
-                status[i] = st
-                rneed[i] = need
+                    ysum += mj * weight[j] * w
+                    dysum += mj * weight[j] * dwh
+                rinv = 1.0 / r if r2 > 0.0 else 0.0
+                fac = mj * dw * rinv  # * hinv4 later
+                dx = xi - bx[kk]
+                dy = yi - by[kk]
+                dz = zi - bz[kk]
+                ux = vxi - vx[j]
+                uy = vyi - vy[j]
+                uz = vzi - vz[j]
+                dvx += fac * (dx * ux + dy * uy + dz * uz)
+                cx += fac * (dz * uy - dy * uz)
+                cy += fac * (dx * uz - dz * ux)
+                cz += fac * (dy * ux - dx * uy)
+            rho *= hinv3
+            drho *= hinv4
+            # Dehnen & Aly (2012) self-contribution correction (bias = 0 for the splines)
+            rho -= bias * mass[i] * w0 * hinv3
+            drho += 3.0 * bias * mass[i] * w0 * hinv4
+            h_out[i] = h
+            rho_out[i] = rho
+            f_out[i] = 1.0 / (1.0 + h * drho / (3.0 * rho)) if rho > 0.0 else 1.0
+            divv_out[i] = -dvx * hinv4 / rho
+            curl_out[i] = math.sqrt(cx * cx + cy * cy + cz * cz) * hinv4 / rho
+            nngb_out[i] = FOUR_PI_3 * nsum
+            if want_y:
+                # the same self-contribution correction as the density's
+                ysum -= bias * mass[i] * weight[i] * w0
+                dysum += 3.0 * bias * mass[i] * weight[i] * w0
+            y_out[i] = ysum * hinv3
+            dydh_out[i] = dysum * hinv4
+            dndh_out[i] = dnsum * hinv4
+            status[i] = st
+            rneed[i] = need
 
 
 def target_cells(active_sorted, cell_sorted, values_sorted):

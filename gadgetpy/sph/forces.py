@@ -47,104 +47,116 @@ from gadgetpy.sph.neighbours import alloc_buffers, gather_cells
 def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h, rho, pterm,
                csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu,
                ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
+    # a thin parallel shell over blocks of target cells; the work is in the serial _force_block
+    # (numba's parfor passes on the whole loop body cost three quarters of its compile time)
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
     for b in prange(nblocks):
-        bx, by, bz, bidx, nb, _unused = alloc_buffers(2048)
-        for t in range(b * nt // nblocks, (b + 1) * nt // nblocks):
-            c = tcells[t]
-            m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
-                             bidx)
-            if m < 0:
-                bx, by, bz, bidx, nb, _unused = alloc_buffers(-m + 64)
-                m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by,
-                                 bz, bidx)
-            for i in range(start[c], start[c + 1]):
-                if not active[i]:
-                    continue
-                xi = x[i]
-                yi = y[i]
-                zi = z[i]
-                hi = h[i]
-                # branch-free neighbour list: 0 < r < max(h_i, h_j)
-                nn = 0
-                for k in range(m):
-                    dx = bx[k] - xi
-                    dy = by[k] - yi
-                    dz = bz[k] - zi
-                    r2 = dx * dx + dy * dy + dz * dz
-                    hm = max(hi, h[bidx[k]])
-                    nb[nn] = k
-                    nn += (r2 < hm * hm) & (r2 > 0.0)
-                hinv = 1.0 / hi
-                hinv4 = hinv * hinv * hinv * hinv
-                vxi = vx[i]
-                vyi = vy[i]
-                vzi = vz[i]
-                pi_ = pterm[i]
-                ci = csnd[i]
-                ai = avisc[i]
-                rhoi = rho[i]
-                ui = u[i]
-                pri = pres[i]
-                mi = mass[i]
-                xi_w = xw[i]
-                ci_pe = cpe[i]
-                sx = 0.0
-                sy = 0.0
-                sz = 0.0
-                svisc = 0.0
-                scond = 0.0
-                vmax = ci
-                for kk in range(nn):
-                    k = nb[kk]
-                    j = bidx[k]
-                    dx = xi - bx[k]
-                    dy = yi - by[k]
-                    dz = zi - bz[k]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    r = math.sqrt(r2)
-                    rinv = 1.0 / r
-                    hj = h[j]
-                    hjinv = 1.0 / hj
-                    dwi = w_dw(kid, r * hinv)[1] * hinv4
-                    dwj = w_dw(kid, r * hjinv)[1] * (hjinv * hjinv * hjinv * hjinv)
-                    ux = vxi - vx[j]
-                    uy = vyi - vy[j]
-                    uz = vzi - vz[j]
-                    # comoving runs: with the Hubble flow (a^2 H r^2), in GADGET-2's scaled units
-                    vdotr = dx * ux + dy * uy + dz * uz + hubble_a2 * r2
-                    wij = min(vdotr, 0.0) * rinv * fac_mu
-                    vsig = ci + csnd[j] - 3.0 * wij
-                    vmax = max(vmax, vsig)
-                    rhoij = 0.5 * (rhoi + rho[j])
-                    visc = -0.25 * (ai + avisc[j]) * vsig * wij / rhoij
-                    mj = mass[j]
-                    dwbar = 0.5 * (dwi + dwj)
-                    hfc_visc = mj * visc * dwbar * rinv
-                    if pe:
-                        xj = xw[j]
-                        hfc = hfc_visc + xi_w / mi * ((xj - ci_pe) * pi_ * dwi + xj * (1.0 - cpe[j] / xi_w) *
-                                                      pterm[j] * dwj) * rinv
+        _force_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, hcell, nc, cs, box, periodic, start,
+                     x, y, z, vx, vy, vz, mass, h, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha,
+                     cond_mode, pe, xw, cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb)
+
+
+@njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
+def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h,
+                 rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu,
+                 ax, ay, az, dvisc, dcond, vsigmax, nngb):
+    """The force loop over the target cells tcells[t_begin:t_end] (one thread's block)."""
+    bx, by, bz, bidx, nb, _unused = alloc_buffers(2048)
+    for t in range(t_begin, t_end):
+        c = tcells[t]
+        m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
+                         bidx)
+        if m < 0:
+            bx, by, bz, bidx, nb, _unused = alloc_buffers(-m + 64)
+            m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by,
+                             bz, bidx)
+        for i in range(start[c], start[c + 1]):
+            if not active[i]:
+                continue
+            xi = x[i]
+            yi = y[i]
+            zi = z[i]
+            hi = h[i]
+            # branch-free neighbour list: 0 < r < max(h_i, h_j)
+            nn = 0
+            for k in range(m):
+                dx = bx[k] - xi
+                dy = by[k] - yi
+                dz = bz[k] - zi
+                r2 = dx * dx + dy * dy + dz * dz
+                hm = max(hi, h[bidx[k]])
+                nb[nn] = k
+                nn += (r2 < hm * hm) & (r2 > 0.0)
+            hinv = 1.0 / hi
+            hinv4 = hinv * hinv * hinv * hinv
+            vxi = vx[i]
+            vyi = vy[i]
+            vzi = vz[i]
+            pi_ = pterm[i]
+            ci = csnd[i]
+            ai = avisc[i]
+            rhoi = rho[i]
+            ui = u[i]
+            pri = pres[i]
+            mi = mass[i]
+            xi_w = xw[i]
+            ci_pe = cpe[i]
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            svisc = 0.0
+            scond = 0.0
+            vmax = ci
+            for kk in range(nn):
+                k = nb[kk]
+                j = bidx[k]
+                dx = xi - bx[k]
+                dy = yi - by[k]
+                dz = zi - bz[k]
+                r2 = dx * dx + dy * dy + dz * dz
+                r = math.sqrt(r2)
+                rinv = 1.0 / r
+                hj = h[j]
+                hjinv = 1.0 / hj
+                dwi = w_dw(kid, r * hinv)[1] * hinv4
+                dwj = w_dw(kid, r * hjinv)[1] * (hjinv * hjinv * hjinv * hjinv)
+                ux = vxi - vx[j]
+                uy = vyi - vy[j]
+                uz = vzi - vz[j]
+                # comoving runs: with the Hubble flow (a^2 H r^2), in GADGET-2's scaled units
+                vdotr = dx * ux + dy * uy + dz * uz + hubble_a2 * r2
+                wij = min(vdotr, 0.0) * rinv * fac_mu
+                vsig = ci + csnd[j] - 3.0 * wij
+                vmax = max(vmax, vsig)
+                rhoij = 0.5 * (rhoi + rho[j])
+                visc = -0.25 * (ai + avisc[j]) * vsig * wij / rhoij
+                mj = mass[j]
+                dwbar = 0.5 * (dwi + dwj)
+                hfc_visc = mj * visc * dwbar * rinv
+                if pe:
+                    xj = xw[j]
+                    hfc = hfc_visc + xi_w / mi * ((xj - ci_pe) * pi_ * dwi + xj * (1.0 - cpe[j] / xi_w) *
+                                                  pterm[j] * dwj) * rinv
+                else:
+                    hfc = hfc_visc + mj * (pi_ * dwi + pterm[j] * dwj) * rinv
+                sx -= hfc * dx
+                sy -= hfc * dy
+                sz -= hfc * dz
+                svisc += 0.5 * hfc_visc * vdotr
+                if cond_alpha > 0.0:
+                    if cond_mode == 0:
+                        vsu = math.sqrt(abs(pri - pres[j]) / rhoij)
                     else:
-                        hfc = hfc_visc + mj * (pi_ * dwi + pterm[j] * dwj) * rinv
-                    sx -= hfc * dx
-                    sy -= hfc * dy
-                    sz -= hfc * dz
-                    svisc += 0.5 * hfc_visc * vdotr
-                    if cond_alpha > 0.0:
-                        if cond_mode == 0:
-                            vsu = math.sqrt(abs(pri - pres[j]) / rhoij)
-                        else:
-                            vsu = abs(vdotr) * rinv * fac_mu
-                        scond += mj * cond_alpha * vsu * (ui - u[j]) / rhoij * dwbar
-                ax[i] = sx
-                ay[i] = sy
-                az[i] = sz
-                dvisc[i] = svisc
-                dcond[i] = scond
-                vsigmax[i] = vmax
-                nngb[i] = nn
+                        vsu = abs(vdotr) * rinv * fac_mu
+                    scond += mj * cond_alpha * vsu * (ui - u[j]) / rhoij * dwbar
+            ax[i] = sx
+            ay[i] = sy
+            az[i] = sz
+            dvisc[i] = svisc
+            dcond[i] = scond
+            vsigmax[i] = vmax
+            nngb[i] = nn
 
 
 def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha,
