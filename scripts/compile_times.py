@@ -84,11 +84,17 @@ def scene_copy(paramfile, workdir, with_ics):
     return out
 
 
-def child(mode, args, cache, threads, tree=None):
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def child(mode, args, cache, threads, tree=None, cwd=None):
+    """One run in a subprocess; ``tree``: the gadgetpy source tree to import (default: this
+    script's). It runs in ``cwd``, not here: ``python -c`` puts the working directory first on
+    sys.path, where a checkout's gadgetpy/ would shadow the tree asked for."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, NUMBA_NUM_THREADS=str(threads))
-    if tree:  # another source tree of gadgetpy (e.g. a checkout of the commit before a change)
-        env["PYTHONPATH"] = os.path.abspath(tree) + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", CHILD, mode, *args], env=env, capture_output=True, text=True)
+    env["PYTHONPATH"] = os.path.abspath(tree or ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run([sys.executable, "-c", CHILD, mode, *args], env=env, capture_output=True, text=True,
+                         cwd=cwd)
     if out.returncode != 0:
         sys.exit(f"run failed ({mode} {args}):\n{out.stderr[-3000:]}")
     line = [ln for ln in out.stdout.splitlines() if ln.startswith("@@")][-1]
@@ -142,10 +148,10 @@ def main():
             cache = os.path.join(work, "cache_" + os.path.basename(scene))
             runs = []
             if args.precompile:
-                runs.append(("gadgetpy compile", child("compile", [scene], cache, args.threads, args.tree)))
+                runs.append(("gadgetpy compile", child("compile", [scene], cache, args.threads, args.tree, work)))
             runs.append(("cold cache" if not args.precompile else "run after compile",
-                         child("run", [scene, str(args.steps)], cache, args.threads, args.tree)))
-            runs.append(("warm cache", child("run", [scene, str(args.steps)], cache, args.threads, args.tree)))
+                         child("run", [scene, str(args.steps)], cache, args.threads, args.tree, work)))
+            runs.append(("warm cache", child("run", [scene, str(args.steps)], cache, args.threads, args.tree, work)))
             print(f"\n== {paramfile} ({args.steps} steps, {args.threads} thread)")
             for label, res in runs:
                 print(summary(label, res))

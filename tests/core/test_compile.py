@@ -123,3 +123,30 @@ def test_compile_fills_the_cache_for_a_gravity_and_sph_scene(tmp_path):
                           SofteningClassOfPartType0=1, UnitLength_in_cm=1.0, UnitMass_in_g=1.0,
                           UnitVelocity_in_cm_per_s=1.0)
     _check_compile_then_run(tmp_path, params)
+
+
+def test_the_builtin_scenes_are_valid_and_switch_on_every_module():
+    """`gadgetpy compile` without a file runs BUILTIN_SCENES: their parameters pass the checks a
+    run makes, their generators' options parse, and together they switch on every declared module
+    (a new module without a miniature fails here). Running them compiles everything (minutes):
+    not done here."""
+    import argparse
+    import shlex
+
+    from gadgetpy import modules
+    from gadgetpy.compile import BUILTIN_SCENES
+    from gadgetpy.ic import scene_module
+    from gadgetpy.params.loader import ParameterSet
+
+    on = set()
+    for name, (generator, values) in BUILTIN_SCENES.items():
+        params = ParameterSet.from_dict(dict(values, InitCondFile="ics.hdf5", OutputDir="out"), name)
+        words = shlex.split(generator)
+        parser = argparse.ArgumentParser(exit_on_error=False)
+        scene_module(words[0]).add_arguments(parser)
+        args = parser.parse_args(words[1:])
+        gas = words[0] in ("sod", "evrard", "lattice") or (words[0] == "cosmo-box" and args.omega_baryon > 0)
+        dark_matter = words[0] in ("plummer", "cosmo-box")
+        npart = np.array([1000 * gas, 1000 * dark_matter, 0, 0, 0, 0])
+        on |= {s.id for s in modules.specs() if s.is_on(params, npart)}
+    assert on == {s.id for s in modules.specs()}
