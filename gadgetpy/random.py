@@ -19,7 +19,7 @@ gadgetpy uses, and pins reference values.
 import zlib
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _STREAMS = {}
@@ -51,11 +51,13 @@ def hash64(seed, ti, stream, pid, pid2):
     return _mix(h ^ (pid2 + _GOLDEN))
 
 
-@njit(parallel=True, cache=True)
+# serial: a hash per particle is cheaper than starting numba's thread pool for it (that start cost
+# ~57 ms a call on the loaded 2-core machine, a third of the black-hole module's time)
+@njit(cache=True)
 def _uniform(seed, ti, stream, ids, ids2):
     out = np.empty(ids.shape[0])
     scale = 1.0 / 9007199254740992.0  # 2^-53
-    for i in prange(ids.shape[0]):
+    for i in range(ids.shape[0]):
         out[i] = float(hash64(seed, ti, stream, ids[i], ids2[i]) >> np.uint64(11)) * scale
     return out
 
