@@ -292,6 +292,20 @@ BUILTIN_SCENES = {
              SofteningComovingClass1=0.01, SofteningMaxPhysClass1=0.01, SofteningClassOfPartType0=1,
              SofteningClassOfPartType4=1, UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43,
              UnitVelocity_in_cm_per_s=1e5)),
+    # free-fall star formation with the Stinson et al. (2006) blastwave feedback (params/blastwave_box.yml)
+    "blastwave feedback": (
+        "lattice --n 12 --box 1 --type 0 --density 0.013003527364643334 --u 101.64401415770152 "
+        "--velocity-dispersion 5",
+        dict(TimeBegin=0.0, TimeMax=0.04092, MaxSizeTimestep=0.001023, BoxSize=1.0, PERIODIC=True, DesNumNgb=32,
+             MaxNumNgbDeviation=1, COOLING=True, TreecoolFile="none", STARFORMATION=True, MULTIPHASE=False,
+             CritPhysDensity=1.0, BLASTWAVE_FEEDBACK=True, UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43,
+             UnitVelocity_in_cm_per_s=1e5)),
+    # a black hole accreting from a uniform gas, with thermal feedback (params/bh_bondi.yml)
+    "black holes": (
+        "bh-bondi --n 12 --box 1 --density 0.0032508818411608334 --u 90 --bh-mass 1e-4",
+        dict(TimeBegin=0.0, TimeMax=0.02, MaxSizeTimestep=0.0005, BoxSize=1.0, PERIODIC=True, DesNumNgb=64,
+             MaxNumNgbDeviation=1, BLACK_HOLES=True, BlackHoleFeedbackFactor=0.05, BlackHoleNgbFactor=2.0,
+             UnitLength_in_cm=3.085678e21, UnitMass_in_g=1.989e43, UnitVelocity_in_cm_per_s=1e5)),
 }
 
 

@@ -145,7 +145,7 @@ def test_the_builtin_scenes_are_valid_and_switch_on_every_module():
         parser = argparse.ArgumentParser(exit_on_error=False)
         scene_module(words[0]).add_arguments(parser)
         args = parser.parse_args(words[1:])
-        gas = words[0] in ("sod", "evrard", "lattice") or (words[0] == "cosmo-box" and args.omega_baryon > 0)
+        gas = words[0] in ("sod", "evrard", "lattice", "bh-bondi") or (words[0] == "cosmo-box" and args.omega_baryon > 0)
         dark_matter = words[0] in ("plummer", "cosmo-box")
         npart = np.array([1000 * gas, 1000 * dark_matter, 0, 0, 0, 0])
         on |= {s.id for s in modules.specs() if s.is_on(params, npart)}
