@@ -15,7 +15,9 @@ sigma_R (and, for information, the gas's Sigma_gas). Tolerances, derived for thi
   Delta sigma^2 = sum_c G^2 m_c rho_c ln Lambda t / (0.34 sigma_c) over the halo and the disc
   particles (Binney & Tremaine 2008 eq. 1.38: after one relaxation time 0.34 sigma^3 / (G^2 m rho
   ln Lambda) a star's velocity has changed by ~ sigma_c; rho_c, sigma_c of the model at the annulus'
-  midplane, ln Lambda = ln(R / epsilon)): the heating by halo particles 11 times the disc
+  midplane, sigma_c the one-dimensional dispersion, as in BT's eq. 1.38 and eq. 7.106: the halo's
+  radial Jeans dispersion, and the disc's sigma_z (the smallest of its three: the bound errs on the
+  side of more heating); ln Lambda = ln(R / epsilon)): the heating by halo particles 11 times the disc
   particles' mass (Lacey & Ostriker 1985) is a property of the resolution, not of the ICs; a drop
   of the dispersion is held to the sampling bound only.
 Verdict FAILED when any change exceeds its tolerance, or with fewer than two snapshots.
@@ -61,10 +63,10 @@ def relaxation_heating(model, R, t, eps):
     G = model.G
     rho_h = model.m_halo * model.a_halo / (2 * math.pi * R * (R + model.a_halo)**3)
     rg, sig2, _ = model.spherical_jeans("halo")
-    sig_h = math.sqrt(np.interp(math.log(R), np.log(rg), sig2)) * math.sqrt(3)  # 3D
+    sig_h = math.sqrt(np.interp(math.log(R), np.log(rg), sig2))  # 1D (BT eq. 1.38 takes the 1D sigma)
     rho_d = model.sigma_star(R) / (2 * model.z0)
     g = model.grid()
-    sig_d = math.sqrt(3 * np.interp(math.log(R), g["lnR"], g["sigz2_mean"]))
+    sig_d = math.sqrt(np.interp(math.log(R), g["lnR"], g["sigz2_mean"]))  # 1D: sigma_z
     lnL = math.log(max(R / eps, 2.0))
     return (G * G * model.m_halo_sampled / args_n["halo"] * rho_h * lnL * t / (0.34 * sig_h)
             + G * G * model.m_star / args_n["disc"] * rho_d * lnL * t / (0.34 * sig_d))

@@ -42,6 +42,17 @@ def test_every_cited_repository_file_exists():
     assert not missing, "\n".join(missing)
 
 
+def test_the_readme_scene_table_names_every_scene():
+    """README's table of scenes (what each models, its check) is where a user looks first: a file
+    in params/ that it does not name is a scene nobody finds."""
+    readme = open(os.path.join(ROOT, "README.md")).read()
+    start = readme.index("| `params/")
+    table = readme[start:readme.index("\n\n", start)]
+    missing = [os.path.basename(s) for s in SCENES if f"`{os.path.basename(s)}`" not in table
+               and f"`params/{os.path.basename(s)}`" not in table]
+    assert not missing, f"README's scene table does not name: {missing}"
+
+
 @pytest.mark.parametrize("scene", [os.path.basename(s) for s in SCENES])
 def test_every_scene_names_a_check_script_that_answers_help(scene):
     text = open(os.path.join(ROOT, "params", scene)).read()
