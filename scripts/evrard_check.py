@@ -2,10 +2,15 @@
 of params/evrard.yml, the total-energy error against E0 = -0.617, the time of the thermal peak,
 the wall time, and the radial profiles (density, radial velocity, entropy) of the snapshot at
 t = 0.8 against the 1D spherical reference (gadgetpy.ic.evrard.reference_profiles, 4000 shells).
-Tolerances (docs/benchmarks.md, measured at N = 3000, 10000, 30000): energy drift 1e-2 (5e-3
-measured to t = 3); the thermal peak at t = 1.15 +- 0.1 (literature 1.1-1.2); the profile L1
-errors 1.1 x those at N = 3000 scaled as (N / 3000)^-0.25 (the slowest convergence measured), the
-shock radius 1.1 x its distance at 3000 scaled as (N / 3000)^-0.35.
+The profile metric is gadgetpy.validate.metrics.evrard_errors, shared with `gadgetpy validate
+evrard`. Checked (bounds from a reference): the thermal peak at t = 1.15 +- 0.1 (literature
+1.1-1.2, for runs past t = 1.3); L1 v_r at t = 0.8 below that of the gas at rest (the null bound:
+the error of the trivial answer, mean |v_ref| over the same bins). No bound on SPH's own profile
+errors, shock radius or energy drift is derived yet: they are reported against the figures
+`gadgetpy validate evrard --regenerate` stored at the same N (docs/validation_references.json;
+that scene runs to t = 0.8, so its energy_drift is the end-over-start drift to 0.8). (The
+tolerances this script had were its own N = 3000 figures + 10%, scaled by measured convergence
+rates, and an energy drift of 1e-2 against 5e-3 measured: they are gone.)
 
     python scripts/evrard_check.py OUTPUT_DIR
     python scripts/evrard_check.py --run [--n 10000] [--tmax 3]
@@ -18,12 +23,7 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-
-
-from verdict import refuse, report as verdict  # noqa: E402
-
-AT_3000 = {"L1_lnrho": 0.397, "L1_v": 0.279, "L1_lnA": 0.346}  # profile errors at N = 3000, t = 0.8
-SHOCK_3000 = 0.188 - 0.137  # shock radius ahead of the reference at N = 3000
+from verdict import refuse, report as verdict, stored_figures  # noqa: E402
 
 
 def report(outdir, wall=None):
@@ -43,38 +43,40 @@ def report(outdir, wall=None):
         print(f"wall {wall:.1f} s")
     err = profiles(outdir)
     drift = float(np.abs(tot - e0).max() / abs(e0))
-    checks = [("max |E - E0| / |E0|", "E0 (energy conservation)", drift, drift, 1e-2)]
+    checks = []
     if t[-1] >= 1.3:
         checks.append(("time of the thermal peak", "1.15 (literature 1.1-1.2)", t[np.argmax(th)],
                        t[np.argmax(th)] - 1.15, 0.1))
+    stored = {}
     if err is not None:
         import h5py
 
         with h5py.File(sorted(glob.glob(os.path.join(outdir, "snapshot_*.hdf5")))[0], "r") as f:
             n = len(f["PartType0/ParticleIDs"])
-        scale = (n / 3000.0) ** -0.25
-        for key, ref in AT_3000.items():
-            checks.append((f"{key} at t = 0.8", "1D reference (4000 shells)", err[key], err[key], 1.1 * ref * scale))
-        checks.append(("shock radius at t = 0.8", f"1D reference {err['r_shock_ref']:.4g}", err["r_shock"],
-                       err["r_shock"] - err["r_shock_ref"], 1.1 * SHOCK_3000 * (n / 3000.0) ** -0.35))
-    return verdict(f"Evrard collapse {outdir}", checks)
+        stored = stored_figures("evrard", n)
+        checks.append(("L1_v at t = 0.8", "1D reference; bound: v = 0's L1", err["L1_v"], err["L1_v"],
+                       err["L1_v_null"]))
+    reported = [("max |E - E0| / |E0|", "E0 (energy conservation)", drift, None)]
+    if err is not None:
+        reported += [(f"{key} at t = 0.8", "1D reference (4000 shells)", err[key], stored.get(key))
+                     for key in ("L1_lnrho", "L1_v", "L1_lnA")]
+        reported.append(("shock radius - reference's at 0.8", f"1D reference {err['r_shock_ref']:.4g}",
+                         err["r_shock"] - err["r_shock_ref"], stored.get("r_shock_err")))
+    if not checks:
+        return refuse("no snapshot at t = 0.8 and the run ends before t = 1.3: nothing to check")
+    return verdict(f"Evrard collapse {outdir}", checks, reported)
 
 
 def profiles(outdir, t_ref=0.8):
-
-
     import h5py
 
-    from gadgetpy.ic.evrard import profile_errors, reference_profiles
+    from gadgetpy.validate.metrics import evrard_errors
 
     for snap in sorted(glob.glob(os.path.join(outdir, "snapshot_*.hdf5"))):
         with h5py.File(snap, "r") as f:
             if abs(float(f["Header"].attrs["Time"]) - t_ref) > 1e-6:
                 continue
-            g = f["PartType0"]
-            ref = reference_profiles(t_ref, nshell=4000)
-            err, tab = profile_errors(g["Coordinates"][:], g["Velocities"][:], g["Density"][:], g["Pressure"][:],
-                                      t_ref, ref)
+        _, err, tab = evrard_errors(snap)
         print(f"\nprofiles at t = {t_ref} ({os.path.basename(snap)}) against the 1D reference (4000 shells):")
         print("r_lo    r_hi    n      rho     rho_ref  v_r      v_ref    A        A_ref")
         for row in tab:

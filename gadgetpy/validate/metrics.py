@@ -1,6 +1,7 @@
 """Error metrics of the scenes against their references, shared by ``gadgetpy validate`` and the
-scene checks in scripts/ (scripts/sph_metrics.py, plummer_check.py and zeldovich_check.py import
-these functions)."""
+scene checks in scripts/ (scripts/sph_metrics.py, plummer_check.py, zeldovich_check.py,
+noh_check.py, gresho_check.py, square_check.py, kh_check.py and evrard_check.py import these
+functions)."""
 import math
 
 import h5py
@@ -115,3 +116,108 @@ def zeldovich_errors(first, later, caustic_redshift=1.0):
     dx = np.abs(np.mod(x - x_ref + box / 2, box) - box / 2).max() / box
     dv = np.abs(v - v_ref).max() / v_peak
     return a, dx, dv, q / box, x / box, v / v_peak, x_ref / box, v_ref / v_peak
+
+
+def read_gas(path, *names):
+    """(time, box, {name: PartType0/<name>}) of a snapshot."""
+    with h5py.File(path, "r") as f:
+        g = f["PartType0"]
+        return (float(f["Header"].attrs["Time"]), float(f["Header"].attrs["BoxSize"]),
+                {k: g[k][...].astype(np.float64) for k in names})
+
+
+def gresho_null_l1(pos, vel):
+    """L1 of v_phi of the vortex gone (v = 0) in the same radial bins as l1_vphi: the error of the
+    trivial answer, an upper bound any run that keeps the vortex must stay below."""
+    from gadgetpy.ic.gresho import l1_vphi
+
+    return l1_vphi(pos, np.zeros_like(vel))
+
+
+def noh_errors(pos, vel, rho, u, t, box):
+    """Noh (1987) implosion against the analytic solution (gamma 5/3, |v| = 1 inwards, rho0 = 1,
+    centre at box / 2): shock at r_s = t / 3, inside rho = 64, v = 0; outside rho = (1 + t / r)^2,
+    v_r = -1. Returns the L1 of rho / rho_exact - 1 over the infall region 1.5 r_s + 0.1 < r < 0.8
+    (away from the smeared shock) and the same L1 of the unevolved state rho = 1 (``L1_infall_null``),
+    the median infall v_r, the peak of the binned median density (40 bins to 3 r_s) and its radius,
+    the median v_r inside r_s / 2, and whether u and rho are finite and u > 0 everywhere.
+    Shared by scripts/noh_check.py and the validate scene."""
+    x = pos - 0.5 * box
+    r = np.linalg.norm(x, axis=1)
+    vr = (x * vel).sum(axis=1) / np.maximum(r, 1e-300)
+    rs = t / 3.0
+    infall = (r > 1.5 * rs + 0.1) & (r < 0.8)
+    inner = r < 0.5 * rs
+    edges = np.linspace(0.0, 3.0 * rs, 41)
+    which = np.digitize(r, edges) - 1
+    medians = np.array([np.median(rho[which == b]) if np.any(which == b) else 0.0 for b in range(40)])
+    peak = int(np.argmax(medians))
+    exact = (1.0 + t / r[infall]) ** 2
+    return {"L1_infall": float(np.mean(np.abs(rho[infall] / exact - 1.0))),
+            "L1_infall_null": float(np.mean(np.abs(1.0 / exact - 1.0))),
+            "vr_infall": float(np.median(vr[infall])), "peak_rho": float(medians[peak]),
+            "r_peak": float(0.5 * (edges[peak] + edges[peak + 1])), "vr_inner": float(np.median(vr[inner])),
+            "finite_positive": bool(np.all(np.isfinite(u)) and np.all(u > 0) and np.all(np.isfinite(rho)))}
+
+
+def square_circle_fill(n=400):
+    """Corner fill (gadgetpy.ic.square.corner_fill's regions 0.15 < |x|, |y| < 0.25 from the
+    centre) of the square rounded to the circle of the same area (radius 0.5 / sqrt(pi)) at the
+    same density: the area of the corner regions inside the circle over theirs (midpoint rule
+    on n x n points, error O(1/n))."""
+    s = 0.15 + (np.arange(n) + 0.5) * (0.1 / n)
+    x, y = np.meshgrid(s, s)
+    return float(np.mean(x * x + y * y < 0.25 / math.pi))
+
+
+def square_errors(first, last):
+    """(corner fill relative to the initial snapshot, std(P) / P0, max |P / P0 - 1|) of the
+    hydrostatic square (gadgetpy.ic.square.square_metrics)."""
+    from gadgetpy.ic.square import square_metrics
+
+    _, _, g0 = read_gas(first, "Coordinates", "Masses")
+    _, _, g1 = read_gas(last, "Coordinates", "Masses", "Pressure")
+    return square_metrics(g1["Coordinates"], g1["Masses"], g1["Pressure"], g0["Coordinates"], g0["Masses"])
+
+
+def kh_amplitudes(files):
+    """(times, McNally et al.'s mode amplitudes M) of Kelvin-Helmholtz snapshots
+    (gadgetpy.ic.kelvin_helmholtz.mode_amplitude)."""
+    from gadgetpy.ic.kelvin_helmholtz import mode_amplitude
+
+    ts, ms = [], []
+    for s in files:
+        t, _, g = read_gas(s, "Coordinates", "Velocities", "Masses", "Density")
+        ts.append(t)
+        ms.append(mode_amplitude(g["Coordinates"], g["Velocities"], g["Masses"], g["Density"]))
+    return ts, ms
+
+
+def kh_errors(files, fit=(0.3, 0.9)):
+    """The run's growth rate fitted over ``fit`` over the linear initial-value problem's M(t) of
+    the same seed fitted the same way (``growth_ratio``), the largest |ln(M / M_IVP)| in the fit
+    window, and (times, M, M_IVP)."""
+    from gadgetpy.ic.kelvin_helmholtz import growth_rate_fit, linear_mode_amplitude
+
+    ts, ms = kh_amplitudes(files)
+    window = [j for j, t in enumerate(ts) if fit[0] <= t <= fit[1]]
+    if len(window) < 2:
+        raise ValueError(f"{len(window)} snapshot(s) in the fit window {fit}: nothing to fit")
+    lin = linear_mode_amplitude(ts)
+    sigma, sigma_lin = growth_rate_fit(ts, ms, *fit), growth_rate_fit(ts, lin, *fit)
+    worst = max(abs(math.log(ms[j] / lin[j])) for j in window)
+    return {"growth_ratio": sigma / sigma_lin, "sigma": sigma, "sigma_ivp": sigma_lin,
+            "max_abs_ln_M_over_ivp": worst}, (ts, ms, lin)
+
+
+def evrard_errors(snapshot, nshell=4000):
+    """Radial profiles of an Evrard snapshot against the 1D reference at the snapshot's time
+    (gadgetpy.ic.evrard.profile_errors: L1 of ln rho, v_r and ln A over 12 log bins 0.05-0.8, the
+    shock radii), and L1_v of the gas at rest (``L1_v_null``: mean |v_ref| over the same bins)."""
+    from gadgetpy.ic.evrard import profile_errors, reference_profiles
+
+    t, _, g = read_gas(snapshot, "Coordinates", "Velocities", "Density", "Pressure")
+    err, tab = profile_errors(g["Coordinates"], g["Velocities"], g["Density"], g["Pressure"], t,
+                              reference_profiles(t, nshell=nshell))
+    err["L1_v_null"] = float(np.mean(np.abs(tab[:, 6])))
+    return t, err, tab

@@ -54,7 +54,10 @@ def plot(scene, results, outdir):
     fig, ax = plt.subplots(figsize=(6, 4))
     for r in sorted(results, key=lambda r: r.n):
         scene.plot(r.outdir, r.n, ax)
-    ax.set_title(scene.doc, fontsize=7)
+    import re
+    import textwrap
+
+    ax.set_title(textwrap.fill(re.split(r"\.\s(?=[A-Z])", scene.doc)[0], 100), fontsize=7)  # the first sentence
     ax.legend(fontsize=7)
     name = f"{scene.name}.png"
     path = os.path.join(outdir, name)
@@ -62,6 +65,11 @@ def plot(scene, results, outdir):
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return name
+
+
+def _cell(text):
+    """A markdown table cell: its | escaped."""
+    return text.replace("|", "\\|")
 
 
 def markdown(scenes, results, refs, quick, context):
@@ -82,10 +90,20 @@ def markdown(scenes, results, refs, quick, context):
         lines += ["| resolution | N | quantity | value | error | tolerance | verdict |", "|---|---|---|---|---|---|---|"]
         for r in rs:
             for q, _ref, value, error, tol, _why in r.checks:
-                lines.append(f"| {r.n} | {r.npart} | {q} | {value:.5g} | {error:+.4g} | {tol:.4g} | "
+                lines.append(f"| {r.n} | {r.npart} | {_cell(q)} | {value:.5g} | {error:+.4g} | {tol:.4g} | "
                              f"{'OK' if abs(error) <= tol else 'FAILED'} |")
         whys = list(dict.fromkeys(c[5] for c in rs[0].checks))
         lines += ["", "Tolerances: " + "; ".join(whys) + ".", ""]
+        if scene.reported:
+            lines += ["Reported, no derived bound yet (against the stored figure):", "",
+                      "| resolution | quantity | compared with | value | stored | moved |", "|---|---|---|---|---|---|"]
+            for r in rs:
+                for q, key, ref in scene.reported:
+                    value = r.metrics[key]
+                    stored = refs.get(name, {}).get(str(r.n), {}).get(key)
+                    lines.append(f"| {r.n} | {_cell(q)} | {_cell(ref)} | {value:.5g} | {'' if stored is None else f'{stored:.5g}'} "
+                                 f"| {'' if stored is None else f'{value - stored:+.3g}'} |")
+            lines.append("")
         lines += ["| resolution | wall s | CPU s | steps | particle-steps/s | peak RSS MB (baseline) | modules s | "
                   f"{scene.primary} | stored | moved |", "|---|---|---|---|---|---|---|---|---|---|"]
         for r in rs:

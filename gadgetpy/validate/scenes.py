@@ -3,7 +3,11 @@ that set the resolution, its error metric against the analytic or published refe
 tolerance with where it comes from, and the plot of the solution against the reference.
 
 A check is (quantity, reference, value, error, tolerance, why): it passes when
-|error| <= tolerance (scripts/verdict.py's rule).
+|error| <= tolerance (scripts/verdict.py's rule). Only bounds derived from an analytic or
+published reference are checks; a figure for which no bound is derived yet is a scene's
+``reported`` entry, shown against its stored figure, with no verdict. Where the only derivable
+bound is the error of the trivial answer (the vortex gone, the square rounded to a circle, the
+mode not growing, the gas at rest), that "null bound" is the check, and the scene's doc says so.
 """
 import glob
 import math
@@ -29,6 +33,9 @@ class Scene:
     doc: str = ""
     lattice: bool = True  # resolutions are lattice sides: the report gives the convergence order
     extra: dict = field(default_factory=dict)
+    # figures with no derived bound yet: (quantity, metric key, what it is compared with), shown
+    # against the stored figure (docs/validation_references.json) only, no verdict
+    reported: tuple = ()
 
 
 def snapshots(outdir):
@@ -193,6 +200,156 @@ def _zeldovich_plot(outdir, n, ax):
     ax.set_ylabel("v / v_peak")
 
 
+# ---------------------------------------------------------------- Gresho-Chan vortex
+NULL_WHY = ("null bound: the error of the trivial answer ({}), computed on the same particles; a derived bound "
+            "on SPH's own error does not exist yet (no published SPH figure on this set-up: "
+            "docs/reference/TEST_PROBLEMS.md), so the run's figures are reported against the stored ones")
+
+
+def _gresho_overrides(n, quick):
+    return {"InitCondGenerator": f"gresho --n {n} --z-bits 3", "TimeMax": 1.0, "TimeBetSnapshot": 1.0}
+
+
+def _gresho_evaluate(outdir, n):
+    _, _, g = metrics.read_gas(snapshots(outdir)[-1], "Coordinates", "Velocities")
+    m = metrics.sph_metric("gresho", snapshots(outdir)[-1])
+    m["L1_vphi_null"] = metrics.gresho_null_l1(g["Coordinates"], g["Velocities"])
+    return m, [("L1 v_phi (40 bins to r = 0.5)", "stationary analytic v_phi(r)", m["L1_vphi"], m["L1_vphi"],
+                m["L1_vphi_null"], NULL_WHY.format("the vortex gone, v = 0"))]
+
+
+def _gresho_plot(outdir, n, ax):
+    from gadgetpy.ic.gresho import v_phi
+
+    _, _, g = metrics.read_gas(snapshots(outdir)[-1], "Coordinates", "Velocities")
+    d = g["Coordinates"][:, :2] - 0.5
+    r = np.hypot(d[:, 0], d[:, 1])
+    vphi = (d[:, 0] * g["Velocities"][:, 1] - d[:, 1] * g["Velocities"][:, 0]) / np.maximum(r, 1e-300)
+    ax.plot(r, vphi, ".", ms=1, alpha=0.4, label=f"n = {n}")
+    if len(ax.lines) == 1:
+        rs = np.linspace(0, 0.5, 501)
+        ax.plot(rs, v_phi(rs), "k-", lw=1, label="analytic")
+    ax.set_xlim(0, 0.5)
+    ax.set_xlabel("r")
+    ax.set_ylabel("v_phi at t = 1")
+
+
+# ---------------------------------------------------------------- Noh implosion
+def _noh_overrides(n, quick):
+    return {"InitCondGenerator": f"noh --n {n}", "TimeMax": 0.6, "TimeBetSnapshot": 0.6}
+
+
+def _noh_evaluate(outdir, n):
+    t, box, g = metrics.read_gas(snapshots(outdir)[-1], "Coordinates", "Velocities", "Density", "InternalEnergy")
+    e = metrics.noh_errors(g["Coordinates"], g["Velocities"], g["Density"], g["InternalEnergy"], t, box)
+    rs = t / 3.0
+    m = {"L1_infall": e["L1_infall"], "L1_infall_null": e["L1_infall_null"], "vr_infall_err": e["vr_infall"] + 1.0,
+         "peak_rho_over_64": e["peak_rho"] / 64.0, "r_peak_over_rs": e["r_peak"] / rs, "vr_inner": e["vr_inner"]}
+    ok = e["finite_positive"]
+    return m, [("L1 infall density, 1.5 r_s + 0.1 < r < 0.8", "(1 + t / r)^2", e["L1_infall"], e["L1_infall"],
+                e["L1_infall_null"], NULL_WHY.format("the gas unmoved, rho = 1")),
+               ("u > 0 and u, rho finite", "everywhere", float(ok), 0.0 if ok else 1.0, 0.0, "positivity")]
+
+
+def _noh_plot(outdir, n, ax):
+    from gadgetpy.ic.noh import analytic_density
+
+    t, box, g = metrics.read_gas(snapshots(outdir)[-1], "Coordinates", "Density")
+    r = np.linalg.norm(g["Coordinates"] - 0.5 * box, axis=1)
+    ax.semilogy(r, g["Density"], ".", ms=1, alpha=0.3, label=f"n = {n}")
+    if len(ax.lines) == 1:
+        rs = np.linspace(1e-3, 0.8, 800)
+        ax.semilogy(rs, analytic_density(rs, t), "k-", lw=1, label=f"analytic, t = {t:g}")
+    ax.set_xlim(0, 0.8)
+    ax.set_xlabel("r")
+    ax.set_ylabel("density")
+
+
+# ---------------------------------------------------------------- hydrostatic square
+def _square_overrides(n, quick):
+    return {"InitCondGenerator": f"square --n {n} --z-bits 3", "TimeMax": 1.0, "TimeBetSnapshot": 1.0,
+            "PRESSURE_ENTROPY_SPH": True}
+
+
+def _square_evaluate(outdir, n):
+    files = snapshots(outdir)
+    fill, sp, mp = metrics.square_errors(files[0], files[-1])
+    circle = metrics.square_circle_fill()
+    m = {"corner_fill": fill, "std_P_over_P0": sp, "max_abs_P_over_P0_minus_1": mp, "circle_fill": circle}
+    return m, [("corner fill (1 = the square at rest)", "1 (hydrostatic: no motion)", fill, 1.0 - fill, 1.0 - circle,
+                NULL_WHY.format(f"the square rounded to the circle of its area, corner fill {circle:.3f}"))]
+
+
+def _square_plot(outdir, n, ax):
+    from matplotlib.patches import Rectangle
+
+    _, _, g = metrics.read_gas(snapshots(outdir)[-1], "Coordinates", "Masses")
+    heavy = g["Masses"] > 1.5 * g["Masses"].min()
+    p = g["Coordinates"][heavy]
+    off = 0.0 if not ax.lines else 1.05  # resolutions side by side
+    ax.plot(p[:, 0] + off, p[:, 1], ".", ms=1, label=f"n = {n}")
+    ax.add_patch(Rectangle((0.25 + off, 0.25), 0.5, 0.5, fill=False, color="k", lw=0.8))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (heavy particles at t = 1; line: the initial square)")
+    ax.set_ylabel("y")
+
+
+# ---------------------------------------------------------------- Kelvin-Helmholtz
+KH_FIT = (0.3, 0.9)
+
+
+def _kh_overrides(n, quick):
+    # the scene file's TimeMax 1.5 even though the fit ends at 0.9: the integer timeline spans
+    # TimeBegin..TimeMax, so another TimeMax gives other step sizes, and at n = 64 the seeded mode is
+    # swamped by particle noise from t ~ 0.4 on (docs/benchmarks.md), which makes M(t) there depend
+    # on them (TimeMax 0.9: growth ratio -0.35; 1.5: +0.58)
+    return {"InitCondGenerator": f"kelvin_helmholtz --n {n} --z-bits 4", "TimeBetSnapshot": 0.05}
+
+
+def _kh_evaluate(outdir, n):
+    m, _ = metrics.kh_errors(snapshots(outdir), KH_FIT)
+    return m, [(f"growth rate fitted over {KH_FIT[0]}-{KH_FIT[1]} / linear IVP's", "linear initial-value problem, "
+                "same seed, fitted the same way", m["growth_ratio"], m["growth_ratio"] - 1.0, 1.0,
+                NULL_WHY.format("the mode not growing, ratio 0").replace(
+                    "no published SPH figure on this set-up", "McNally et al. 2012 give SPH's shortfall only "
+                    "qualitatively; their 4096^2 Pencil curve is not stored here"))]
+
+
+def _kh_plot(outdir, n, ax):
+    _, (ts, ms, lin) = metrics.kh_errors(snapshots(outdir), KH_FIT)
+    ax.semilogy(ts, ms, "o-", ms=2, lw=1, label=f"n = {n}")
+    if len(ax.lines) == 1:
+        ax.semilogy(ts, lin, "k-", lw=1, label="linear IVP")
+    ax.axvspan(*KH_FIT, color="0.9", zorder=0)
+    ax.set_xlabel("t (shaded: fit window)")
+    ax.set_ylabel("mode amplitude M")
+
+
+# ---------------------------------------------------------------- Evrard collapse
+def _evrard_overrides(n, quick):
+    return {"InitCondGenerator": f"evrard --n {n}", "TimeMax": 0.8, "TimeBetSnapshot": 0.8}
+
+
+def _evrard_evaluate(outdir, n):
+    _, err, _ = metrics.evrard_errors(snapshots(outdir)[-1])
+    m = dict(err)
+    m["r_shock_err"] = err["r_shock"] - err["r_shock_ref"]
+    return m, [("L1 v_r, 12 log bins 0.05 < r < 0.8", "1D spherical reference (4000 shells)", err["L1_v"],
+                err["L1_v"], err["L1_v_null"], NULL_WHY.format("the gas at rest, v = 0").replace(
+                    "no published SPH figure on this set-up", "the published PPM profiles are not stored here"))]
+
+
+def _evrard_plot(outdir, n, ax):
+    _, _, tab = metrics.evrard_errors(snapshots(outdir)[-1])
+    mid = np.sqrt(tab[:, 0] * tab[:, 1])
+    ax.loglog(mid, tab[:, 3], "o-", ms=3, lw=1, label=f"N = {n}")
+    if len(ax.lines) == 1:
+        ax.loglog(mid, tab[:, 4], "k-", lw=1, label="1D reference")
+    ax.set_xlabel("r")
+    ax.set_ylabel("median density at t = 0.8")
+
+
+
 SCENES = {s.name: s for s in [
     Scene("sod", "sod.yml", (8, 12), (12, 24), "n (left lattice 2n x n x n)", _sod_overrides, _sod_evaluate, _sod_plot,
           "L1_rho", "Sod shock tube, gamma 1.4, t = 0.2: L1 of rho, v, P in 0.5 < x < 1.5"),
@@ -206,6 +363,44 @@ SCENES = {s.name: s for s in [
     Scene("zeldovich", "zeldovich_pancake.yml", (16,), (16, 32), "particles per side", _zeldovich_overrides,
           _zeldovich_evaluate, _zeldovich_plot, "dx_max",
           "Zel'dovich pancake in gas (EdS, z_i = 50, caustic at z = 1), to a_c / 2: positions and velocities"),
+    Scene("gresho", "gresho.yml", (16,), (16, 32), "particles across x and y (slab n x n x n/8)", _gresho_overrides,
+          _gresho_evaluate, _gresho_plot, "L1_vphi",
+          "Gresho-Chan vortex, gamma 5/3, t = 1: L1 of v_phi in 40 radial bins against the stationary profile. "
+          "No derived bound on SPH's error: the check is the null bound (the vortex gone); the L1 is reported "
+          "against the stored figure"),
+    Scene("noh", "noh.yml", (16,), (16, 24, 32), "particles per side (box 2)", _noh_overrides, _noh_evaluate, _noh_plot,
+          "L1_infall",
+          "Noh implosion, gamma 5/3, t = 0.6 (r_s = 0.2): infall density, post-shock density and shock radius "
+          "against the analytic solution. Derived checks: positivity and the null bound on the infall density "
+          "(the gas unmoved); no bound is derived yet for the post-shock figures (SPH's wall heating and shock "
+          "width), which are reported against the stored ones",
+          reported=(("median infall v_r + 1", "vr_infall_err", "v_r = -1"),
+                    ("peak binned density / 64", "peak_rho_over_64", "64 (post-shock)"),
+                    ("radius of the density peak / r_s", "r_peak_over_rs", "r_s = t / 3"),
+                    ("median v_r inside r_s / 2", "vr_inner", "0 (at rest)"))),
+    Scene("square", "square.yml", (16,), (16, 32), "particles across x and y (slab n x n x n/8)", _square_overrides,
+          _square_evaluate, _square_plot, "corner_fill",
+          "hydrostatic square (Saitoh & Makino 2013), pressure-entropy SPH (the scene file's density-entropy "
+          "rounds it: docs/benchmarks.md), t = 1: corner fill and pressure scatter against the state at rest. "
+          "Derived check: the null bound (the circle of the same area); the pressure scatter is reported against "
+          "the stored figures", lattice=False,
+          reported=(("std(P) / P0", "std_P_over_P0", "0 (uniform P = 2.5)"),
+                    ("max |P / P0 - 1|", "max_abs_P_over_P0_minus_1", "0"))),
+    Scene("kelvin_helmholtz", "kelvin_helmholtz.yml", (32,), (32, 64), "particles across x and y (slab n x n x n/16)",
+          _kh_overrides, _kh_evaluate, _kh_plot, "growth_ratio",
+          "Kelvin-Helmholtz (McNally et al. 2012), pressure-entropy, to t = 1.5: the seeded mode's amplitude against "
+          "the linear initial-value problem of the same seed. Derived check: the null bound (the mode not growing); "
+          "the amplitude's departure from the IVP is reported against the stored figure", lattice=False,
+          reported=(("max |ln(M / M_IVP)| over 0.3-0.9", "max_abs_ln_M_over_ivp", "0 (the linear IVP)"),)),
+    Scene("evrard", "evrard.yml", (3000,), (3000, 10000), "particles", _evrard_overrides, _evrard_evaluate,
+          _evrard_plot, "L1_lnrho",
+          "Evrard collapse (gravity + SPH), t = 0.8: radial profiles in 12 log bins 0.05 < r < 0.8 against the 1D "
+          "spherical reference (gadgetpy.ic.evrard.reference_profiles, 4000 shells). Derived check: the null bound "
+          "on v_r (the gas at rest); the profile errors and the shock radius are reported against the stored "
+          "figures",
+          lattice=False,
+          reported=(("L1 ln rho", "L1_lnrho", "1D reference"), ("L1 ln A", "L1_lnA", "1D reference"),
+                    ("shock radius - reference's", "r_shock_err", "1D reference, r = 0.137"))),
 ]}
 
 QUICK = ("sod", "sedov", "plummer", "zeldovich")

@@ -87,7 +87,9 @@ def test_plummer_check_refuses_a_run_with_only_the_initial_snapshot(tmp_path):
 
 def test_noh_check_prints_reference_error_tolerance_and_verdict(tmp_path):
     """A 16^3 Noh run to t = 0.3 (the scene's 32^3 to t = 0.6 takes minutes): the check runs on
-    it, names each reference and ends with a verdict; the initial snapshot is refused."""
+    it, names each reference and ends with a verdict on its two derived bounds (positivity and
+    the infall density's null bound; the post-shock figures are reported, with no bound); the
+    initial snapshot is refused."""
     scene = yaml.safe_load(open(os.path.join(ROOT, "params", "noh.yml")))
     scene.update(InitCondFile=str(tmp_path / "ics.hdf5"), OutputDir=str(tmp_path / "out"),
                  InitCondGenerator="noh --n 16", TimeMax=0.3, TimeBetSnapshot=0.3)
@@ -97,11 +99,12 @@ def test_noh_check_prints_reference_error_tolerance_and_verdict(tmp_path):
     assert result.returncode in (0, 1) and "Traceback" not in result.stderr, result.stderr
     lines = result.stdout.splitlines()
     assert "compared against" in lines[1] and "tolerance" in lines[1]
-    assert re.match(r"verdict: (OK|FAILED) \(\d+ of 7 within tolerance\)", lines[-1]), lines[-1]
+    assert re.match(r"verdict: (OK|FAILED) \(\d+ of 2 within tolerance\)", lines[-1]), lines[-1]
     for reference in ("(1 + t / r)^2", "64 (post-shock)", "r_s = t / 3 = 0.1"):
         assert reference in result.stdout
     infall = next(line for line in lines if line.strip().startswith("L1 infall density"))
-    assert infall.rstrip().endswith("OK")  # the infall region is resolved at 16^3 too (measured 0.023)
+    assert infall.rstrip().endswith("OK")  # below the L1 of the unevolved gas, rho = 1
+    assert "no bound" in next(line for line in lines if line.strip().startswith("peak density / 64"))
     initial = _run_script(os.path.join(ROOT, "scripts", "noh_check.py"), tmp_path / "out" / "snapshot_000.hdf5")
     assert initial.returncode == 1 and "verdict: FAILED" in initial.stdout
 

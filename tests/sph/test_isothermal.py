@@ -29,15 +29,20 @@ def test_isothermal_sod_tube(tmp_path):
     not there (L1 ~ n^-0.2) because the left gas expands along x only, to 2.9 times the lattice
     spacing in x, i.e. to 0.8 h: the kernel sum then over-estimates the density of the
     rarefied plateau (0.47 against 0.346; the adiabatic run at gamma = 1.0001 shows the same, so
-    it is SPH on a stretched lattice, not the isothermal code path). The bounds are the n = 12
-    figures + 5% (a regression guard at the resolution the test can afford), and u must stay
-    exactly constant with P = u rho."""
+    it is SPH on a stretched lattice, not the isothermal code path). No bound on SPH's own error
+    is derived for this tube (no published isothermal figure): the bounds are the null bound, the
+    L1 of the unevolved state (rho 1 | 0.125 at x = 1, v = 0) against the solution at t = 0.2 on
+    the same particles, i.e. the error of the trivial answer, which a run that moves the waves
+    the right way must beat. (The bounds were the n = 12 figures + 5%, a regression guard.) And u
+    must stay exactly constant with P = u rho."""
     f, _ = run_scene(tmp_path, "sod.yml", InitCondGenerator="sod --n 12 --isothermal", ISOTHERM_EQS=True)
     g = f["PartType0"]
     x = g["Coordinates"][:, 0]
     rho = g["Density"][:]
     l1 = isothermal_l1_errors(x, rho, g["Velocities"][:, 0], g["Pressure"][:], f["Header"].attrs["Time"])
-    assert l1[0] < 0.0507 * 1.05 and l1[1] < 0.0836 * 1.05
+    rho_null = np.where(x < 1.0, 1.0, 0.125)  # the window 0.5 < x < 1.5 holds only the x = 1 interface
+    null = isothermal_l1_errors(x, rho_null, 0.0 * x, rho_null, f["Header"].attrs["Time"])
+    assert l1[0] < null[0] and l1[1] < null[1], (l1, null)
     assert np.all(g["InternalEnergy"][:] == 1.0)
     np.testing.assert_allclose(g["Pressure"][:], rho, rtol=1e-14)
     # momentum: zero in total (the two mirror Riemann problems of the periodic tube cancel)

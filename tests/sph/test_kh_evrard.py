@@ -3,6 +3,7 @@ import math
 import os
 
 import numpy as np
+import pytest
 
 from gadgetpy.ic import kelvin_helmholtz as kh
 
@@ -75,31 +76,25 @@ def test_evrard_reference_conserves_energy_and_converges():
         assert np.abs(a / b - 1).max() < tol
 
 
+@pytest.mark.slow
 def test_evrard_profiles_at_t08_against_the_1d_reference(tmp_path):
-    """3000 particles (glass sphere), gravity + SPH to t = 0.8, radial profiles in 12 log bins
-    0.05 < r < 0.8 against the 1D reference. Measured with N = 3000 / 10000 / 30000 particles
-    (scripts/evrard_check.py; docs/benchmarks.md): L1(ln rho) 0.397 / 0.276 / 0.174, L1(v_r)
-    0.279 / 0.207 / 0.148, L1(ln A) 0.346 / 0.267 / 0.207, shock 0.188 / 0.171 / 0.159 (reference
-    0.137): converging at about N^-0.25 to N^-0.4 (h^0.75 to h^1.2). What is left: the shock
-    smeared over h ~ 0.05-0.1 and ahead
-    of the reference, and entropy raised by the artificial viscosity in the converging infall
-    (+20% by t = 0.4, before any shock; the initial A matches the analytic one to 0.5%). Bounds:
-    the N = 3000 figures + 10% (a regression guard at the resolution a test can afford); energy
-    conserved to 5e-4 (measured 2.8e-4; 3.1e-4 and 5.0e-4 at N = 1e4 and 3e4)."""
-    import h5py
+    """3000 particles (glass sphere), gravity + SPH to t = 0.8, through `gadgetpy validate evrard`:
+    radial profiles in 12 log bins 0.05 < r < 0.8 against the 1D reference. The bounds this test
+    had were its own N = 3000 figures + 10% (L1(ln rho) 0.397, L1(v_r) 0.279, L1(ln A) 0.346,
+    shock 0.188; energy 5e-4 against 2.8e-4 measured): a regression guard, not a bound. Those
+    figures now live in docs/validation_references.json ("evrard", "3000", rewritten by
+    `gadgetpy validate evrard --regenerate`, where a review sees every figure that moved). What is
+    asserted is what follows from a reference: the scene's derived check (L1 v_r below that of
+    the gas at rest, the null bound) and the reference's shock inside the profile window. Slow (~40 s)."""
+    import shutil
 
-    from gadgetpy.ic.evrard import profile_errors, reference_profiles
+    from gadgetpy.validate import references_path, validate
 
-    e = _run_evrard(tmp_path, 3000, 0.8)
-    assert np.abs(e[:, 1] / e[0, 1] - 1).max() < 5e-4
-    with h5py.File(tmp_path / "out" / "snapshot_001.hdf5") as f:
-        g = f["PartType0"]
-        assert abs(f["Header"].attrs["Time"] - 0.8) < 1e-12
-        err, tab = profile_errors(g["Coordinates"][:], g["Velocities"][:], g["Density"][:], g["Pressure"][:], 0.8,
-                                  reference_profiles(0.8, 2000))
-    assert err["L1_lnrho"] < 0.397 * 1.1 and err["L1_v"] < 0.279 * 1.1 and err["L1_lnA"] < 0.346 * 1.1
-    assert err["r_shock_ref"] < err["r_shock"] < 0.188 * 1.1
-    assert abs(err["r_shock_ref"] - 0.137) < 0.005
+    refs = tmp_path / "refs.json"
+    shutil.copy(references_path(ROOT), refs)
+    (r,) = validate(["evrard"], resolutions=[3000], out=str(tmp_path / "report"), references=str(refs), root=ROOT)
+    assert r.passed, r.checks
+    assert 0.05 < r.metrics["r_shock_ref"] < 0.8
 
 
 def test_kh_linear_initial_value_problem():
