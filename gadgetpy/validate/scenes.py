@@ -302,7 +302,8 @@ def _kh_overrides(n, quick):
     # the scene file's TimeMax 1.5 even though the fit ends at 0.9: the integer timeline spans
     # TimeBegin..TimeMax, so another TimeMax gives other step sizes, and at n = 64 the seeded mode is
     # swamped by particle noise from t ~ 0.4 on (docs/benchmarks.md), which makes M(t) there depend
-    # on them (TimeMax 0.9: growth ratio -0.35; 1.5: +0.58)
+    # on them (measured at n = 64: growth ratio -0.35 with TimeMax 0.9, -0.26 with the scene's 1.5;
+    # docs/benchmarks.md's +0.58 is an earlier code's run)
     return {"InitCondGenerator": f"kelvin_helmholtz --n {n} --z-bits 4", "TimeBetSnapshot": 0.05}
 
 
