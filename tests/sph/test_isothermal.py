@@ -33,7 +33,8 @@ def test_isothermal_sod_tube(tmp_path):
     is derived for this tube (no published isothermal figure): the bounds are the null bound, the
     L1 of the unevolved state (rho 1 | 0.125 at x = 1, v = 0) against the solution at t = 0.2 on
     the same particles, i.e. the error of the trivial answer, which a run that moves the waves
-    the right way must beat. (The bounds were the n = 12 figures + 5%, a regression guard.) And u
+    the right way must beat (measured 0.116 / 0.324 against the run's 0.0498 / 0.0822 on
+    2026-12-21). (The bounds were the n = 12 figures + 5%, a regression guard.) And u
     must stay exactly constant with P = u rho."""
     f, _ = run_scene(tmp_path, "sod.yml", InitCondGenerator="sod --n 12 --isothermal", ISOTHERM_EQS=True)
     g = f["PartType0"]
