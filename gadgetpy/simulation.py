@@ -124,6 +124,7 @@ class Simulation(Stepping, Outputs):
         self.groups = GroupFinder(self)
         self.seed = int(params["RandomSeed"])
         self.timings = {"drift": 0.0, "kick": 0.0, "timesteps": 0.0, "domain": 0.0, "snapshot": 0.0, "restart": 0.0}
+        self.long_range = None  # TreePM's long-range step (gadgetpy.gravity.pmstep), set by the gravity module
         if restart_run:
             self._resume()
         else:
@@ -270,6 +271,8 @@ class Simulation(Stepping, Outputs):
                                                      "cached afterwards) and "
             print(f"gadgetpy: {cold}computing the first forces", file=sys.stderr, flush=True)
         self._compute_forces()
+        if self.long_range is not None:  # TreePM: the first long-range step begins
+            self.long_range.close_and_open(self)
         self._assign_timesteps()
         self._limit_timesteps()
         self._half_kick_forward()

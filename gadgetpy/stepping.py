@@ -71,11 +71,23 @@ class Stepping:
     def _half_kick_forward(self):
         p, a = self.particles, self.active.index
         self.kick(self.active, p.ti_begin[a], p.ti_begin[a] + p.ti_step[a] // 2)
+        if self.long_range is not None:  # TreePM: the long-range step that begins now (all particles)
+            self.long_range.kick_forward(self)
 
     def _half_kick_to_now(self):
         p, a = self.particles, self.active.index
         self.kick(self.active, p.ti_begin[a] + p.ti_step[a] // 2, np.full(len(a), self.ti, dtype=np.int64))
-        p.vel_pred[a] = p.vel[a]
+        lr = self.long_range
+        if lr is None:
+            p.vel_pred[a] = p.vel[a]
+            return
+        # TreePM with the mesh on its own step: at that step's end every particle is active and gets
+        # the long-range kick to now; otherwise the velocity holds the long-range kicks up to the
+        # step's middle and the prediction adds the rest (gadgetpy.gravity.pmstep)
+        t0 = wallclock.perf_counter()
+        lr.close_and_open(self)
+        p.vel_pred[a] = p.vel[a] + lr.predicted_offset(self, a)
+        self.timings["kick"] += wallclock.perf_counter() - t0
 
     def _subgrid(self):
         """The sub-grid slot: after the second half kick, before the new timesteps (GADGET's
@@ -113,6 +125,8 @@ class Stepping:
             p.pos[:] = wrap_positions(p.pos, self.boxsize)
         if self.modules:
             p.vel_pred += p.acc * interval.kick
+            if self.long_range is not None:
+                p.vel_pred += p.acc_pm * interval.kick
             for module in self.modules:
                 module.drift(self, interval)
         self.timings["drift"] += wallclock.perf_counter() - t0
@@ -132,6 +146,8 @@ class Stepping:
                 limit[smaller] = dts[smaller]
                 source[smaller] = k
         ticks = self.integrator.ticks_for(limit, self.ti, self.time.a)
+        if self.long_range is not None:  # TreePM: the particles' steps nest in the long-range step
+            ticks = self.long_range.cap(ticks)
         # outputs do not cut the steps (GADGET-4): a snapshot inside a step is written from the
         # particles drifted and predicted to its time (Stepping._drift_to_outputs)
         ticks = Integrator.align(ticks, self.ti)

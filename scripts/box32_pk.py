@@ -8,8 +8,10 @@ and cost (issue 18, item 3).
 The set-up is the one of docs/reference/gadget4_box32_pk.json ("what"): the ICs of
 params/cosmo_dm_box.yml at n = 32 (2LPT, z = 49, fixed amplitude, seed 1), PMGRID 64, softening
 40 comoving / 20 maximum physical kpc/h, ErrTolForceAcc 0.005, ErrTolIntAccuracy 0.025,
-MaxSizeTimestep 0.01 (docs/cosmology.md, "The 32^3 stand-in"). --set overrides parameter-file
-keys (for experiments). The run uses one numba thread.
+MaxSizeTimestep 0.01 (docs/cosmology.md, "The 32^3 stand-in"), and TREEPM_NOTIMESPLIT as both
+GADGET-4 runs had it (the mesh force at every step; `--set TREEPM_NOTIMESPLIT=false` runs
+gadgetpy's default, the long-range step). --set overrides parameter-file keys (for
+experiments). The run uses one numba thread.
 
 P(k) as the reference's: TSC with interlacing on a 64^3 mesh, window-deconvolved, no shot-noise
 subtraction, shells of width k_f = 2 pi / L up to the mesh Nyquist frequency (the mode counts
@@ -47,6 +49,9 @@ TOLERANCE = 0.01
 
 SUBSTITUTIONS = {  # params/cosmo_dm_box.yml -> the 32^3 stand-in (docs/cosmology.md)
     "PMGRID": "64",
+    # both GADGET-4 references were built with TREEPM_NOTIMESPLIT (the mesh force every step; their
+    # Config.sh): like for like by default; --set TREEPM_NOTIMESPLIT=false runs the long-range step
+    "TREEPM_NOTIMESPLIT": "true",
     "SofteningComovingClass1": "40.0",
     "SofteningMaxPhysClass1": "20.0",
 }

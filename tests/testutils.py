@@ -54,3 +54,32 @@ def write_hdf5_ics_independently(path, particles, mass_table=None, box=0.0, time
                 for dname, array in sets.items():
                     g.create_dataset(dname, data=np.array_split(array, nfiles)[i])
     return names
+
+
+def pancake_errors(out_dir, times, n, box, hubble, caustic_redshift=1.0):
+    """[(a, position error / wavelength, velocity error / peak velocity)] of the Zel'dovich pancake's
+    snapshots 000, 001, ... in out_dir at the scale factors ``times`` against the analytic solution
+    (gadgetpy.ic.zeldovich.analytic; the wave along x, wavelength = box; the peak velocity is
+    H0 / (a_c k) with a_c = 1 / (1 + caustic_redshift))."""
+    import h5py
+
+    from gadgetpy.ic.lattice import lattice_positions
+    from gadgetpy.ic.zeldovich import analytic
+
+    q = lattice_positions(n, box)[:, 0]
+    k = 2 * np.pi / box
+    v_peak = hubble * (1.0 + caustic_redshift) / k
+    errors = []
+    for number, a_out in enumerate(times):
+        with h5py.File(os.path.join(out_dir, f"snapshot_{number:03d}.hdf5"), "r") as f:
+            a = f["Header"].attrs["Time"]
+            assert abs(a - a_out) < 1e-6 * a_out
+            order = np.argsort(f["PartType1/ParticleIDs"][...])
+            x = f["PartType1/Coordinates"][...][order]
+            v = f["PartType1/Velocities"][...][order]
+        x_ref, v_ref, _ = analytic(q, a, box, caustic_redshift=caustic_redshift, hubble=hubble)
+        dx = np.mod(x[:, 0] - x_ref + box / 2, box) - box / 2
+        errors.append((a, np.abs(dx).max() / box, np.abs(v[:, 0] - v_ref).max() / v_peak))
+        print(f"a = {a:.3f}: max position error {errors[-1][1]:.2e} of the wavelength, "
+              f"max velocity error {errors[-1][2]:.2e} of the peak velocity")
+    return errors

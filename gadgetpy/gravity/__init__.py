@@ -179,6 +179,34 @@ def _tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsiz
     return acc, pot, nint
 
 
+def treepm_short_range(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize, pmgrid,
+                       asmth=1.25, rcut=4.5, active=None, ids=None, root=None, comm=None, domain=None):
+    """The short-range part of TreePM (internal; checked arrays): the tree walk with the force
+    multiplied by the split's short-range factor and cut at rcut * r_s (r_s = asmth cells). On
+    several ranks (comm, domain): the distributed tree (``gravity.let``). Returns (acc, pot, nint)."""
+    from gadgetpy.gravity import pm
+
+    rs = pm.check_split(boxsize, pmgrid, asmth, rcut)
+    if comm is not None and comm.size > 1:
+        from gadgetpy.gravity.let import distributed_tree_forces
+
+        return distributed_tree_forces(comm, domain, pos, mass, hsoft, ids, G, mode, theta, alpha,
+                                       thetamax, aold, boxsize, active, rsplit=rs, rcut=rcut * rs)
+    return tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                       active=active, rsplit=rs, rcut=rcut * rs, ids=ids, root=root)
+
+
+def treepm_long_range(pos, mass, G, boxsize, pmgrid, asmth=1.25, potential=True, comm=None):
+    """The long-range (mesh) part of TreePM for every particle (internal): ``pm.pm_forces`` on a
+    mesh of pmgrid cells along the longest side, positions wrapped into the box. Returns
+    (acc, pot or None); on several ranks the slab mesh (collective)."""
+    from gadgetpy.gravity import pm
+
+    wrapped = pos - np.floor(pos / boxsize) * boxsize
+    with _serial_if_small(pos.shape[0]):
+        return pm.pm_forces(wrapped, mass, G, boxsize, pmgrid, asmth, potential=potential, comm=comm)
+
+
 def treepm_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize, pmgrid,
                   asmth=1.25, rcut=4.5, active=None, potential=True, ids=None, root=None, comm=None,
                   domain=None):
@@ -187,24 +215,14 @@ def treepm_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsi
     long-range mesh force of ``pm.pm_forces`` on a mesh of pmgrid cells along the longest side.
     The mesh part is computed for all particles (also inactive ones: zero for them here).
     On several ranks (comm, domain): the distributed tree (``gravity.let``) and the slab mesh."""
-    from gadgetpy.gravity import pm
-
-    rs = pm.check_split(boxsize, pmgrid, asmth, rcut)
     several = comm is not None and comm.size > 1
-    if several:
-        from gadgetpy.gravity.let import distributed_tree_forces
-
-        acc, pot, nint = distributed_tree_forces(comm, domain, pos, mass, hsoft, ids, G, mode, theta, alpha,
-                                                 thetamax, aold, boxsize, active, rsplit=rs, rcut=rcut * rs)
-    else:
-        acc, pot, nint = tree_forces(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
-                                     active=active, rsplit=rs, rcut=rcut * rs, ids=ids, root=root)
+    acc, pot, nint = treepm_short_range(pos, mass, hsoft, G, mode, theta, alpha, thetamax, aold, boxsize,
+                                        pmgrid, asmth, rcut, active=active, ids=ids, root=root, comm=comm,
+                                        domain=domain)
     n = pos.shape[0]
     if n == 0 and not several:
         return acc, pot, nint
-    wrapped = pos - np.floor(pos / boxsize) * boxsize
-    with _serial_if_small(n):
-        accl, potl = pm.pm_forces(wrapped, mass, G, boxsize, pmgrid, asmth, potential=potential, comm=comm)
+    accl, potl = treepm_long_range(pos, mass, G, boxsize, pmgrid, asmth, potential=potential, comm=comm)
     if active is not None:
         accl[~active] = 0.0
     acc = acc + accl

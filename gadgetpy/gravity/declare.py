@@ -10,6 +10,8 @@ register_module(ModuleSpec("gravity", "gadgetpy.gravity.module:GravityModule", "
 register(
     Field("pot", "Potential", "f8", 1, ALL_TYPES, velocity=2, a_scaling=-1, module="gravity",
           doc="gravitational potential (EVALPOTENTIAL / OUTPUT_POTENTIAL)"),
+    Field("acc_pm", None, "f8", 3, ALL_TYPES, length=-1, velocity=2, module="gravity", snapshot=False,
+          doc="long-range (mesh) acceleration of TreePM at the start of the long-range step"),
     Field("grav_aold", None, "f8", 1, ALL_TYPES, module="gravity", snapshot=False, has_units=False,
           doc="|a| of the particle's last force computation (the relative opening criterion)"),
     Field("grav_work", None, "f8", 1, ALL_TYPES, module="gravity", snapshot=False, has_units=False,

@@ -76,9 +76,15 @@ class GravityModule(Module):
                                      "for vacuum boundaries (GADGET's PLACEHIGHRESREGION) is not implemented")
             from gadgetpy.gravity import pm
 
-            pm.check_split(L, self.pmgrid, self.asmth, self.rcut)
+            self.rs = pm.check_split(L, self.pmgrid, self.asmth, self.rcut)
             self.treepm = True
-            self.name = self.name[:-1] + f"; TreePM, PMGRID {self.pmgrid}, ASMTH {self.asmth:g}, RCUT {self.rcut:g})"
+            self.pm_own_step = not bool(_get(p, "TREEPM_NOTIMESPLIT", False))
+            self.pm_factor = float(_get(p, "MaxRMSDisplacementFac", 0.2))
+            self.name = self.name[:-1] + (f"; TreePM, PMGRID {self.pmgrid}, ASMTH {self.asmth:g}, RCUT {self.rcut:g}, "
+                                          + ("mesh force on its own long-range step)" if self.pm_own_step
+                                             else "mesh force every step)"))
+        # TreePM with the mesh on its own step (gadgetpy.gravity.pmstep): the core's kicks call it
+        self.long_range = None
         # fields grav_aold (|a| of the previous force computation, for the relative criterion) and
         # grav_work (interactions of the last force computations): valid once computed
         self._aold_valid = False
@@ -98,6 +104,12 @@ class GravityModule(Module):
         sim.particles.allocate("grav_pot")
         if self.want_pot:
             sim.particles.allocate("pot")
+        if self.treepm and self.pm_own_step:
+            from gadgetpy.gravity.pmstep import LongRangeStep
+
+            sim.particles.allocate("acc_pm")
+            self.long_range = LongRangeStep(sim, self.rs, self.pm_factor)
+            sim.long_range = self.long_range
 
     @property
     def _aold(self):
@@ -125,12 +137,22 @@ class GravityModule(Module):
         L = getattr(sim, "boxsize", None)
         return None if L is None else np.asarray(L, dtype=np.float64).reshape(3)
 
-    def _forces(self, sim, active_mask):
+    def _forces(self, sim, active_mask, full=False):
+        """(acc, pot, interactions) of the tree (TreePM: with the mesh part, unless the mesh is on its
+        own step and not ``full``: then the short-range part only)."""
         p = sim.particles
         aold = self._aold if (self.criterion == 1 and self._have_aold()) else None
         mode = 1 if aold is not None else 0
+        if self.treepm and self.long_range is not None and not full:
+            from gadgetpy.gravity import treepm_short_range
+
+            return treepm_short_range(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
+                                      self.errtol, self.thetamax, aold, self._boxsize(sim), self.pmgrid,
+                                      self.asmth, self.rcut, active=active_mask, ids=p.ids,
+                                      root=self.domain.root if self.domain is not None else None, comm=self.comm,
+                                      domain=self.domain)
         if self.treepm:
-            # the mesh force of all particles every step (GADGET computes it on its own, longer step)
+            # the mesh force of all particles with the tree's (every step without PMOwnTimestep)
             from gadgetpy.gravity import treepm_forces
 
             return treepm_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
@@ -163,29 +185,48 @@ class GravityModule(Module):
         mask = np.zeros(n, dtype=np.bool_)
         mask[active] = True
         all_active = bool(self.comm.min(int(len(active) == n)))
+        lr = self.long_range
+        pot_long = None
+        if lr is not None and lr.due(sim.ti):  # the mesh force of everybody, at a long-range step's end
+            from gadgetpy.gravity import treepm_long_range
+
+            acc_long, pot_long = treepm_long_range(p.pos, p.mass, float(sim.units.G), self._boxsize(sim),
+                                                   self.pmgrid, self.asmth, potential=True, comm=self.comm)
+            p.acc_pm[:] = acc_long
+            lr.fresh = True
+            lr.computations += 1
         if self.criterion == 1 and not self._have_aold():
             # first step of the relative criterion: a geometric pass provides |a_old| (GADGET)
             acc0, _, _ = self._forces(sim, None)
+            if lr is not None:
+                acc0 = acc0 + p.acc_pm
             p.grav_aold[:] = np.sqrt((acc0 ** 2).sum(axis=1))
             self._aold_valid = True
         acc, pot, nint = self._forces(sim, None if all_active else mask)
-        if self.want_pot and pot is not None:  # the potential of the active particles at their force time
-            p.pot[active] = pot[active]  # (black holes reposition on it; snapshots refill every particle)
+        if pot_long is not None:
+            pot = pot + pot_long
+        if self.want_pot and pot is not None and (lr is None or pot_long is not None):
+            # the potential of the active particles at their force time (black holes reposition on
+            # it; snapshots refill every particle); with the mesh on its own step, only where the
+            # mesh potential is of now
+            p.pot[active] = pot[active]
         cost = self._rank_cost(nint[active])
         work = p.grav_work
         if len(active) == n:  # every local particle (active is 0 .. n-1): whole arrays
             p.acc += acc
-            p.grav_aold[:] = np.sqrt((acc ** 2).sum(axis=1))  # the same formula as below: the same bits
+            total = acc if lr is None else acc + p.acc_pm  # |a_old| is of the total force (GADGET)
+            p.grav_aold[:] = np.sqrt((total ** 2).sum(axis=1))  # the same formula as below: the same bits
             work[:] = nint * cost if not self._work_valid else WORK_MEMORY * work + (1.0 - WORK_MEMORY) * nint * cost
         else:
             p.acc[active] += acc[active]
-            p.grav_aold[active] = np.sqrt((acc[active] ** 2).sum(axis=1))
+            total = acc[active] if lr is None else acc[active] + p.acc_pm[active]
+            p.grav_aold[active] = np.sqrt((total ** 2).sum(axis=1))
             if not self._work_valid:
                 work[:] = 1.0
             work[active] = WORK_MEMORY * work[active] + (1.0 - WORK_MEMORY) * nint[active] * cost
         self._aold_valid = self._work_valid = True
         self.interactions = float(nint[active].mean()) if len(active) else 0.0
-        if all_active:
+        if all_active and (lr is None or pot_long is not None):
             p.grav_pot[:] = pot
             self._pot_key = self._positions_key(p)
         else:
@@ -216,7 +257,7 @@ class GravityModule(Module):
             return p.grav_pot
         if self.comm.sum(p.n) == 0:
             return np.zeros(0)
-        _, pot, _ = self._forces(sim, None)
+        _, pot, _ = self._forces(sim, None, True)  # full: the mesh part too
         p.grav_pot[:] = pot
         self._pot_key = self._positions_key(p)
         return p.grav_pot
@@ -234,14 +275,15 @@ class GravityModule(Module):
     def timestep_limit(self, sim, active):
         """GADGET's gravitational criterion dt = sqrt(2 ErrTolIntAccuracy eps / |a|) in physical
         units (GADGET-2 timestep.c; Springel 2005 eq. 34): eps the Plummer-equivalent softening
-        of the particle's type (times a in comoving runs), |a| the total acceleration (gravity and
-        hydrodynamics; the comoving one over a^2)."""
+        of the particle's type (times a in comoving runs), |a| the total acceleration (gravity with
+        the long-range mesh force, and hydrodynamics; the comoving one over a^2)."""
         p = sim.particles
         a = self._a(sim)
         eps_t = softening_per_type(sim.params, a, self.comoving, p.npart)
         active = active.index
         eps = eps_t[p.ptype[active].astype(np.int64)] * (a if self.comoving else 1.0)
-        acc = np.sqrt(np.einsum("ij,ij->i", p.acc[active], p.acc[active]))
+        total = p.acc[active] if self.long_range is None else p.acc[active] + p.acc_pm[active]
+        acc = np.sqrt(np.einsum("ij,ij->i", total, total))
         if self.comoving:
             acc = acc / a**2
         with np.errstate(divide="ignore"):
@@ -250,11 +292,19 @@ class GravityModule(Module):
     def restart_state(self):
         """Whether |a| of the previous step (the relative opening criterion) and the work are
         set (both are fields; the core saves the domain decomposition)."""
-        return {"aold_valid": np.int64(self._aold_valid), "work_valid": np.int64(self._work_valid)}
+        state = {"aold_valid": np.int64(self._aold_valid), "work_valid": np.int64(self._work_valid)}
+        if self.long_range is not None:
+            state.update(self.long_range.state())
+        return state
 
     def restore_state(self, state):
         self._aold_valid = bool(state["aold_valid"])
         self._work_valid = bool(state["work_valid"])
+        if self.long_range is not None:
+            if "pm_ti_begin" not in state:
+                raise ParameterError("the restart file has no long-range (PM) step: it was written with the "
+                                     "mesh force every step (TREEPM_NOTIMESPLIT)")
+            self.long_range.restore(state)
 
     def work(self):
         return self._sim.particles.grav_work if self._work_valid else None

@@ -14,12 +14,7 @@ is the particle model, not the force solver. The errors measured here: a = 0.1: 
 of the wavelength, velocities 0.44% of the peak velocity; 0.175: 2.0e-4 and 0.84%; 0.25: 4.4e-4 and 1.8%
 (0.3: 8.1e-4 and 2.9%; 0.35: 1.4e-3 and 5.7%).
 """
-import h5py
-import numpy as np
-
-from testutils import write_params
-from gadgetpy.ic.lattice import lattice_positions
-from gadgetpy.ic.zeldovich import analytic
+from testutils import pancake_errors, write_params
 from gadgetpy.simulation import Simulation
 
 
@@ -39,24 +34,7 @@ def test_pancake_follows_zeldovich_until_near_the_caustic(tmp_path):
         UnitVelocity_in_cm_per_s=1e5)
     sim = Simulation.from_file(params, progress=False)
     sim.run()
-    q = lattice_positions(n, box)[:, 0]
-    k = 2 * np.pi / box
-    v_peak = sim.units.H0 / 0.5 / k
-    errors = []
-    for number, a_out in enumerate(times):
-        with h5py.File(tmp_path / "out" / f"snapshot_{number:03d}.hdf5", "r") as f:
-            a = f["Header"].attrs["Time"]
-            assert abs(a - a_out) < 1e-6 * a_out
-            order = np.argsort(f["PartType1/ParticleIDs"][...])
-            x = f["PartType1/Coordinates"][...][order]
-            v = f["PartType1/Velocities"][...][order]
-        x_ref, v_ref, _ = analytic(q, a, box, caustic_redshift=1.0, hubble=sim.units.H0)
-        dx = np.mod(x[:, 0] - x_ref + box / 2, box) - box / 2
-        position_error = np.abs(dx).max() / box
-        velocity_error = np.abs(v[:, 0] - v_ref).max() / v_peak
-        print(f"a = {a:.3f}: max position error {position_error:.2e} of the wavelength, "
-              f"max velocity error {velocity_error:.2e} of the peak velocity")
-        errors.append((a, position_error, velocity_error))
+    errors = pancake_errors(tmp_path / "out", times, n, box, sim.units.H0)
     for a, position_error, velocity_error in errors:
         assert position_error < 1e-3
         assert velocity_error < 0.02

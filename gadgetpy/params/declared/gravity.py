@@ -18,6 +18,12 @@ declare(
     Param("RCUT", float, 4.5, "",
           "TreePM short-range cut-off radius in units of r_s (the tree ignores nodes beyond it)", _M,
           kind="config", minimum=0.0),
+    Param("TREEPM_NOTIMESPLIT", bool, False, "",
+          "TreePM: compute the mesh force with the tree's at every step instead of on its own long-range "
+          "step (GADGET-4's option; gadgetpy/gravity/pmstep.py)", _M, kind="config"),
+    Param("MaxRMSDisplacementFac", float, 0.2, "",
+          "comoving TreePM: the long-range step lets each particle type's rms velocity move a particle by at "
+          "most this fraction of min(its mean spacing, the split scale r_s) (GADGET-2)", _M, minimum=0.0),
     Param("TypeOfOpeningCriterion", int, 1, "",
           "tree opening criterion: 0 geometric Barnes-Hut (ErrTolTheta), 1 relative (ErrTolForceAcc)",
           _M, choices=(0, 1)),
