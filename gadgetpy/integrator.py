@@ -79,7 +79,19 @@ class Integrator:
         if len(ti0) and ti0.min() == ti0.max() and ti1.min() == ti1.max():  # one bin: the common case
             return np.full(len(ti0), self._factor(kind, int(ti0[0]), int(ti1[0]), gamma))
         # a distinct pair of ticks is one integer: ticks are below 2^30, so ti0 * 2^31 + ti1 < 2^62
-        keys, inverse = np.unique(ti0 * (1 << 31) + ti1, return_inverse=True)
+        pairs = ti0 * (1 << 31) + ti1
+        if len(pairs) == 0:
+            return np.zeros(0)
+        out = np.empty(len(pairs))
+        left = np.ones(len(pairs), dtype=np.bool_)
+        for _ in range(8):  # a few distinct pairs (the usual case): one pass over the arrays each, no sort
+            i = int(np.argmax(left))
+            same = pairs == pairs[i]
+            out[same] = self._factor(kind, int(ti0[i]), int(ti1[i]), gamma)
+            left &= ~same
+            if not left.any():
+                return out
+        keys, inverse = np.unique(pairs, return_inverse=True)
         values = np.array([self._factor(kind, int(k >> 31), int(k & ((1 << 31) - 1)), gamma) for k in keys],
                           dtype=np.float64)
         return values[inverse]

@@ -11,6 +11,7 @@ means a unit or BoxSize mismatch, which a silent wrap would hide.
 import warnings
 
 import numpy as np
+from numba import njit
 
 from gadgetpy import fields as fieldtable
 from gadgetpy.errors import InputFileError
@@ -160,10 +161,34 @@ def load_extra_fields(p, data, names=None):
 
 
 def wrap_positions(pos, box):
-    """Positions wrapped into [0, box) per axis; values that land on box exactly go to 0."""
-    wrapped = np.mod(pos, box)
-    wrapped[wrapped >= box] = 0.0  # np.mod(-tiny, box) can round to box itself
+    """Positions wrapped into [0, box) per axis; values that land on box exactly go to 0. The
+    same values as np.mod(pos, box) with that fix-up, computed only where a position is not
+    already inside (0, box): after a drift, almost none is outside."""
+    pos = np.asarray(pos, dtype=np.float64)
+    box = np.broadcast_to(np.asarray(box, dtype=np.float64), pos.shape[-1:] if pos.ndim else ())
+    if pos.ndim != 2 or box.shape != (pos.shape[1],):
+        wrapped = np.mod(pos, box)
+        wrapped[wrapped >= box] = 0.0  # np.mod(-tiny, box) can round to box itself
+        return wrapped
+    wrapped = np.array(pos, order="C")
+    _wrap_outside(wrapped, np.ascontiguousarray(box))
     return wrapped
+
+
+@njit(cache=True)
+def _wrap_outside(pos, box):
+    """In place: the float remainder for the entries not in (0, box), then box itself -> 0
+    (np.mod(-tiny, box) can round to box)."""
+    for i in range(pos.shape[0]):
+        for d in range(pos.shape[1]):
+            x = pos[i, d]
+            b = box[d]
+            if x > 0.0 and x < b:
+                continue
+            r = x % b  # (numba: CPython's float remainder, which is numpy's)
+            if r >= b:
+                r = 0.0
+            pos[i, d] = r
 
 
 def snapshot_data(p, header, parameters, config, double=False, long_ids=False):

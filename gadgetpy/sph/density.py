@@ -24,7 +24,7 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from gadgetpy.sph.kernels import w_dw
-from gadgetpy.sph.neighbours import alloc_buffers, gather_cells
+from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, gather_segments
 
 OK, NEED_RADIUS, NO_CONVERGENCE = 0, 1, 2
 MAX_ITER = 200
@@ -32,7 +32,7 @@ FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 
 @njit(cache=True, parallel=True)
-def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, weight, active,
+def density_loop(tcells, crad, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass, weight, active,
                  hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                  h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed,
                  nthreads):
@@ -41,28 +41,29 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
     for b in prange(nblocks):
-        _density_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, nc, cs, box, periodic, start,
+        _density_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, nc, cs, box, periodic, start, cell,
                        x, y, z, vx, vy, vz, mass, weight, active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                        h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status,
                        rneed)
 
 
 @njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
-def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, weight,
-                   active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
+def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass,
+                   weight, active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                    h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed):
     """The density loop over the target cells tcells[t_begin:t_end] (one thread's block)."""
     w0 = w_dw(kid, 0.0)[0]
-    bx, by, bz, bidx, cj, cr2 = alloc_buffers(2048)
+    buffers = alloc_buffers(2048)
+    segments = alloc_segments(2048)
+    ck = np.empty(2048, dtype=np.int64)  # the final pass's list
     dummy = np.zeros(1)
     for t in range(t_begin, t_end):
         c = tcells[t]
-        m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
-                         bidx)
-        if m < 0:
-            bx, by, bz, bidx, cj, cr2 = alloc_buffers(-m + 64)
-            m = gather_cells(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
-                             bidx)
+        m, nseg, buffers, segments = gather_segments(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start,
+                                                     cell, x, y, z, dummy, buffers, segments)
+        bx, by, bz, bidx, cj, cr = buffers
+        if ck.size < cj.size:
+            ck = np.empty(cj.size, dtype=np.int64)
         for i in range(start[c], start[c + 1]):
             if not active[i]:
                 continue
@@ -70,17 +71,9 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x
             yi = y[i]
             zi = z[i]
             r_c = rc[i]
-            r_c2 = r_c * r_c
-            # branch-free candidate list: write every index, advance by the comparison
-            nn = 0
-            for k in range(m):
-                dx = bx[k] - xi
-                dy = by[k] - yi
-                dz = bz[k] - zi
-                r2 = dx * dx + dy * dy + dz * dz
-                cj[nn] = k
-                cr2[nn] = r2
-                nn += r2 < r_c2
+            nn = candidates_within(xi, yi, zi, r_c, False, nseg, segments, buffers, cj, cr)
+            for k in range(nn):  # r^2 -> r, once for all passes below
+                cr[k] = math.sqrt(cr[k])
             # --- h iteration on the candidate list
             h = min(max(hguess[i], hmin), r_c)
             lo = 0.0
@@ -93,7 +86,7 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x
                 s = 0.0
                 sd = 0.0
                 for k in range(nn):
-                    q = math.sqrt(cr2[k]) * hinv
+                    q = cr[k] * hinv
                     w, dw = w_dw(kid, q)
                     s += w
                     sd += q * dw
@@ -131,7 +124,7 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x
             # the grad-h equations conserve energy only for h on the constraint (Springel &
             # Hernquist 2002; Sedov 24^3 loses 0.36 of its 1.19% energy error to a +-2 window,
             # docs/benchmarks.md). Should the step land farther from DesNumNgb than h was
-            # (never seen), the sums are taken again at h.
+            # (0.8% of the targets of Sod n=24, 2.5% of Sedov 24^3's), the sums are taken again at h.
             h_try = h
             if st == OK and g != 0.0 and dndh > 0.0 and h > hmin:
                 hp = h - g / dndh
@@ -155,9 +148,15 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x
                 vxi = vx[i]
                 vyi = vy[i]
                 vzi = vz[i]
+                # a candidate with q >= 1 adds exact zeros (w = dw = 0, and x + 0 = x: the sums start
+                # at +0, so none is ever -0): the pass runs over the others, in the same order
+                nk = 0
                 for k in range(nn):
-                    r2 = cr2[k]
-                    r = math.sqrt(r2)
+                    ck[nk] = k
+                    nk += cr[k] * hinv < 1.0
+                for kq in range(nk):
+                    k = ck[kq]
+                    r = cr[k]
                     q = r * hinv
                     w, dw = w_dw(kid, q)
                     kk = cj[k]
@@ -171,7 +170,7 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x
                     if want_y:
                         ysum += mj * weight[j] * w
                         dysum += mj * weight[j] * dwh
-                    rinv = 1.0 / r if r2 > 0.0 else 0.0
+                    rinv = 1.0 / r if r > 0.0 else 0.0
                     fac = mj * dw * rinv  # * hinv4 later
                     dx = xi - bx[kk]
                     dy = yi - by[kk]
@@ -210,15 +209,14 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, x
 
 
 def target_cells(active_sorted, cell_sorted, values_sorted):
-    """Cells holding active particles (ascending) and the max of ``values`` over their active ones."""
+    """Cells holding active particles (ascending) and the max of ``values`` over their active ones
+    (``cell_sorted``: the grid's cell of each particle in sorted order, nondecreasing)."""
     act = np.flatnonzero(active_sorted)
     if act.size == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     cells = cell_sorted[act]
-    uniq, inv = np.unique(cells, return_inverse=True)
-    rad = np.zeros(uniq.size)
-    np.maximum.at(rad, inv, values_sorted[act])
-    return uniq.astype(np.int64), rad
+    first = np.flatnonzero(np.concatenate(([True], cells[1:] != cells[:-1])))  # runs: no sort needed
+    return cells[first].astype(np.int64), np.maximum.reduceat(values_sorted[act], first)
 
 
 def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, dev, hmin, bias, ids,
@@ -252,8 +250,8 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
         tcells, crad = target_cells(todo, grid.cell, s_rc)
         if tcells.size == 0:
             break
-        density_loop(tcells, crad, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
-                     grid.z, s_vx, s_vy, s_vz, s_mass, s_weight, todo, s_h, s_rc, kid, float(ndes), float(dev),
+        density_loop(tcells, crad, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.cell, grid.x,
+                     grid.y, grid.z, s_vx, s_vy, s_vz, s_mass, s_weight, todo, s_h, s_rc, kid, float(ndes), float(dev),
                      float(hmin), float(bias), want_y, res["h"], res["rho"], res["f"], res["divv"], res["curl"],
                      res["nngb"], res["y"], res["dydh"], res["dndh"], status, rneed, get_num_threads())
         bad = todo & (status == NO_CONVERGENCE)

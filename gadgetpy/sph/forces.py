@@ -40,37 +40,36 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from gadgetpy.sph.kernels import w_dw
-from gadgetpy.sph.neighbours import alloc_buffers, gather_cells
+from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, gather_segments
 
 
 @njit(cache=True, parallel=True)
-def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h, rho, pterm,
-               csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu,
-               ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
+def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass, h, hinv_all,
+               hinv4_all, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2,
+               fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
     # a thin parallel shell over blocks of target cells; the work is in the serial _force_block
     # (numba's parfor passes on the whole loop body cost three quarters of its compile time)
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
     for b in prange(nblocks):
         _force_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, hcell, nc, cs, box, periodic, start,
-                     x, y, z, vx, vy, vz, mass, h, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha,
-                     cond_mode, pe, xw, cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb)
+                     cell, x, y, z, vx, vy, vz, mass, h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active,
+                     kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb)
 
 
 @njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
-def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, x, y, z, vx, vy, vz, mass, h,
-                 rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu,
-                 ax, ay, az, dvisc, dcond, vsigmax, nngb):
-    """The force loop over the target cells tcells[t_begin:t_end] (one thread's block)."""
-    bx, by, bz, bidx, nb, _unused = alloc_buffers(2048)
+def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass,
+                 h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw,
+                 cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb):
+    """The force loop over the target cells tcells[t_begin:t_end] (one thread's block); hinv_all
+    and hinv4_all are 1 / h and its fourth power, per particle (sorted order)."""
+    buffers = alloc_buffers(2048)
+    segments = alloc_segments(2048)
     for t in range(t_begin, t_end):
         c = tcells[t]
-        m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz,
-                         bidx)
-        if m < 0:
-            bx, by, bz, bidx, nb, _unused = alloc_buffers(-m + 64)
-            m = gather_cells(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by,
-                             bz, bidx)
+        m, nseg, buffers, segments = gather_segments(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start,
+                                                     cell, x, y, z, h, buffers, segments)
+        bx, by, bz, bidx, nb, r2buf = buffers
         for i in range(start[c], start[c + 1]):
             if not active[i]:
                 continue
@@ -78,18 +77,10 @@ def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, sta
             yi = y[i]
             zi = z[i]
             hi = h[i]
-            # branch-free neighbour list: 0 < r < max(h_i, h_j)
-            nn = 0
-            for k in range(m):
-                dx = bx[k] - xi
-                dy = by[k] - yi
-                dz = bz[k] - zi
-                r2 = dx * dx + dy * dy + dz * dz
-                hm = max(hi, h[bidx[k]])
-                nb[nn] = k
-                nn += (r2 < hm * hm) & (r2 > 0.0)
-            hinv = 1.0 / hi
-            hinv4 = hinv * hinv * hinv * hinv
+            # neighbours: 0 < r < max(h_i, h_j)
+            nn = candidates_within(xi, yi, zi, hi, True, nseg, segments, buffers, nb, r2buf)
+            hinv = hinv_all[i]
+            hinv4 = hinv4_all[i]
             vxi = vx[i]
             vyi = vy[i]
             vzi = vz[i]
@@ -114,13 +105,11 @@ def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, sta
                 dx = xi - bx[k]
                 dy = yi - by[k]
                 dz = zi - bz[k]
-                r2 = dx * dx + dy * dy + dz * dz
+                r2 = r2buf[kk]  # (the same sum as dx * dx + dy * dy + dz * dz: (-a)^2 = a^2)
                 r = math.sqrt(r2)
                 rinv = 1.0 / r
-                hj = h[j]
-                hjinv = 1.0 / hj
                 dwi = w_dw(kid, r * hinv)[1] * hinv4
-                dwj = w_dw(kid, r * hjinv)[1] * (hjinv * hjinv * hjinv * hjinv)
+                dwj = w_dw(kid, r * hinv_all[j])[1] * hinv4_all[j]
                 ux = vxi - vx[j]
                 uy = vyi - vy[j]
                 uz = vzi - vz[j]
@@ -185,9 +174,11 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
         s[name] = np.ascontiguousarray(arr[order])
     out = [np.zeros(n) for _ in range(6)]
     nngb = np.zeros(n, dtype=np.int64)
-    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y,
-               grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
-               np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], s["rho"], s["pterm"], s["csnd"], s["avisc"],
+    hinv = 1.0 / s["h"]
+    hinv4 = hinv * hinv * hinv * hinv  # (the loop's old per-pair 1 / h_j and product, to the bit)
+    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.cell, grid.x,
+               grid.y, grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
+               np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], hinv, hinv4, s["rho"], s["pterm"], s["csnd"], s["avisc"],
                s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"],
                float(hubble_a2), float(fac_mu), out[0],
                out[1], out[2], out[3], out[4], out[5], nngb, get_num_threads())

@@ -326,6 +326,94 @@ def gather_within(c, radius, nc, cs, box, periodic, start, x, y, z, buffers):
     return m, buffers
 
 
+
+@njit(cache=True)
+def alloc_segments(cap):
+    """Per-thread buffers of ``gather_segments`` for a gather of up to ``cap`` candidates: the
+    start of each cell's run, each run's bounding box (lo x, y, z, hi x, y, z) and largest h, and
+    each candidate's h."""
+    return np.empty(cap + 1, dtype=np.int64), np.empty((cap, 7)), np.empty(cap)
+
+
+@njit(cache=True, inline="always")
+def gather_segments(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, cell, x, y, z, h, buffers,
+                    segments):
+    """gather_cells (growing the buffers when they are too small), then the candidates split into
+    runs of one cell's particles (``cell``: the sorted cell index of each particle), each with the
+    bounding box of its gathered (shifted) positions; with ``use_hcell`` also each candidate's h
+    (``h``, sorted order) and each run's largest. Returns (count, runs, buffers, segments).
+    ``candidates_within`` skips a whole run for a target whose distance to the run's box rules
+    out every particle in it: a particle's own test of the candidates, at the cost of a few runs
+    rather than of all candidates of the target cell."""
+    bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+    m = gather_cells(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+    if m < 0:
+        buffers = alloc_buffers(-m + 64)
+        segments = alloc_segments(-m + 64)
+        bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
+        m = gather_cells(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+    sstart, sbox, bh = segments[0], segments[1], segments[2]
+    nseg = 0
+    for k in range(m):
+        s = bidx[k]
+        if k == 0 or s != bidx[k - 1] + 1 or cell[s] != cell[s - 1]:
+            sstart[nseg] = k
+            sbox[nseg, 0] = bx[k]
+            sbox[nseg, 1] = by[k]
+            sbox[nseg, 2] = bz[k]
+            sbox[nseg, 3] = bx[k]
+            sbox[nseg, 4] = by[k]
+            sbox[nseg, 5] = bz[k]
+            sbox[nseg, 6] = 0.0
+            nseg += 1
+        g = nseg - 1
+        sbox[g, 0] = min(sbox[g, 0], bx[k])
+        sbox[g, 1] = min(sbox[g, 1], by[k])
+        sbox[g, 2] = min(sbox[g, 2], bz[k])
+        sbox[g, 3] = max(sbox[g, 3], bx[k])
+        sbox[g, 4] = max(sbox[g, 4], by[k])
+        sbox[g, 5] = max(sbox[g, 5], bz[k])
+        if use_hcell:
+            bh[k] = h[s]
+            sbox[g, 6] = max(sbox[g, 6], h[s])
+    sstart[nseg] = m
+    return m, nseg, buffers, segments
+
+
+@njit(cache=True, inline="always")
+def candidates_within(xi, yi, zi, lim, use_h, nseg, segments, buffers, idx, r2out):
+    """The gathered candidates k (gather_segments) of a target at (xi, yi, zi) with r^2 < lim^2,
+    or with ``use_h`` 0 < r^2 < max(lim, h_k)^2, in gather order: their indices into the buffers
+    in ``idx``, their r^2 in ``r2out``; returns the count. Branch-free within a run (every index
+    is written, the count advances by the test). A run is skipped when the squared distance g^2
+    from the target to its bounding box is at least lim^2 (or max(lim, the run's largest h)^2):
+    rounding is monotonic, so every r^2 of the run, summed in the same order, is >= g^2 and
+    would fail the test; the list is the same, entry for entry, as that of a scan of all."""
+    bx, by, bz = buffers[0], buffers[1], buffers[2]
+    sstart, sbox, bh = segments[0], segments[1], segments[2]
+    lim2 = lim * lim
+    nn = 0
+    for g in range(nseg):
+        gx = max(sbox[g, 0] - xi, xi - sbox[g, 3], 0.0)
+        gy = max(sbox[g, 1] - yi, yi - sbox[g, 4], 0.0)
+        gz = max(sbox[g, 2] - zi, zi - sbox[g, 5], 0.0)
+        lg = max(lim, sbox[g, 6]) if use_h else lim
+        if gx * gx + gy * gy + gz * gz >= lg * lg:
+            continue
+        for k in range(sstart[g], sstart[g + 1]):
+            dx = bx[k] - xi
+            dy = by[k] - yi
+            dz = bz[k] - zi
+            r2 = dx * dx + dy * dy + dz * dz
+            idx[nn] = k
+            r2out[nn] = r2
+            if use_h:
+                hm = max(lim, bh[k])
+                nn += (r2 < hm * hm) & (r2 > 0.0)
+            else:
+                nn += r2 < lim2
+    return nn
+
 # ------------------------------------------------------------------- targets over sources
 @njit(cache=True)
 def _candidates(ucell, ustart, torder, tx, ty, tz, trad, nc, cs, box, periodic, start, x, y, z):
