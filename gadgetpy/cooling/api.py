@@ -70,6 +70,28 @@ def cool_gas(u, rho, du_hydro, dt, z, metallicity, no_cool, tables, units, u_flo
     return out_u / su, out_x, out_h
 
 
+def cool_gas_fields(gas, fields, dt, z, metallicity, ne, nhi, ti, tables, units, h=1.0, u_floor=0.0, T_floor=0.0):
+    """cool_gas on SPH's fields in one pass (what CoolingModule.subgrid does, the same bits as its array
+    path: hydro.state, the split, cool_gas, hydro.set_u): gas the active gas particles (type-relative),
+    fields = sim.hydro.kernel_fields(gas) (the entropy formulation), dt their steps [code time, per
+    particle or one], z the redshift, metallicity the Metallicity field (whole array) or None, ne and
+    nhi the ElectronAbundance and NeutralHydrogenAbundance fields (ne: the solve's start; both
+    overwritten at gas), ti the current tick (cooling is off where fields.no_cooling_until > ti), h the
+    HubbleParam of comoving runs' code units (1 otherwise). Writes the entropy and u of gas."""
+    gas = np.ascontiguousarray(gas, dtype=np.int64)
+    n = gas.shape[0]
+    su = units.specific_energy
+    conv = np.array([su, h**2, su / units.time, units.density, units.time])
+    metals = metallicity is not None and tables.has_metals
+    zm = metallicity if metals else np.zeros(0)
+    uf = max(float(u_floor) * su, _u_min_internal(tables))
+    par = tables.parameters(z)
+    kern = kernels.cool_field_kernel_threads if (n >= THREADS_MIN and get_num_threads() > 1) else kernels.cool_field_kernel
+    kern(gas, fields.rho, fields.rg, fields.entropy, fields.dAdt, fields.lag, fields.u, fields.no_cooling_until,
+         int(ti), float(fields.g1), _arr(dt, n), float(h), conv, metals, zm, tables.solar_metallicity, ne, nhi, uf,
+         float(T_floor), par, *tables.kernel_tables())
+
+
 def gas_state(u, rho, z, metallicity, tables, units, ne_guess=None, uvb=True):
     """Equilibrium state at given specific energies (code units): dict with temperature [K],
     ne (n_e / n_H), nHI (n_HI / n_H), nH [cm^-3], net heating - cooling [erg s^-1 cm^-3] and

@@ -23,6 +23,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from gadgetpy.sph.thermal import entropy_for_u, entropy_state
 from gadgetpy.units import BOLTZMANN, PROTONMASS
 
 # KWH96 Table 2 thresholds [K]
@@ -635,19 +636,22 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
 
 
 @njit(cache=True, error_model="numpy")
+def cool_update(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """cool_one, or for a skipped particle (cooling off) u + dt du (floored at u_floor) and the
+    equilibrium abundances at that energy. Returns (u_new, x, n_HI / n_H)."""
+    if skip:
+        un = max(u + dt * du, u_floor)
+        nH, lognH, ss, mLcmb = particle_setup(rho, zfac, par, mtab, mg)
+        s = state_u(un, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0)
+        return un, s[3], s[4]
+    return cool_one(u, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg)
+
+
+@njit(cache=True, error_model="numpy")
 def cool_particle(i, u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x, out_h):
-    """One particle of cool_kernel: skipped particles get u + dt du (floored at u_floor) and the
-    equilibrium abundances at that energy."""
-    if skip[i]:
-        un = max(u[i] + dt[i] * du[i], u_floor)
-        nH, lognH, ss, mLcmb = particle_setup(rho[i], zfac[i], par, mtab, mg)
-        s = state_u(un, nH, lognH, zfac[i], mLcmb, ss, par, mtab, mg, ctab, cg, x0[i])
-        out_u[i] = un
-        out_x[i] = s[3]
-        out_h[i] = s[4]
-    else:
-        out_u[i], out_x[i], out_h[i] = cool_one(u[i], rho[i], du[i], dt[i], zfac[i], x0[i], u_floor, T_floor,
-                                                par, mtab, mg, ctab, cg)
+    """One particle of cool_kernel (cool_update on the i-th elements)."""
+    out_u[i], out_x[i], out_h[i] = cool_update(u[i], rho[i], du[i], dt[i], skip[i], zfac[i], x0[i], u_floor, T_floor,
+                                               par, mtab, mg, ctab, cg)
 
 
 @njit(cache=True, error_model="numpy")
@@ -666,6 +670,57 @@ def cool_kernel_threads(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, m
     for i in prange(u.shape[0]):
         cool_particle(i, u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x,
                       out_h)
+
+
+@njit(cache=True, error_model="numpy")
+def cool_field_particle(k, gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units, metals,
+                        metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """The module's update of gas particle gas[k] on SPH's fields (cool_field_kernel): the operations, in
+    order, of CoolingModule.subgrid's array path (Thermal.state, the split, cool_gas's conversions,
+    cool_update, Thermal.set_u), so the same bits."""
+    i = gas[k]
+    u_end, du = entropy_state(entropy[i], dAdt[i], lag[i], rg[k], g1)
+    du = du * h
+    dtk = dt[k] / h
+    u_start = u_end - du * dtk
+    if u_start <= 0.0:  # heated by more than its energy: keep the heating, cool from the end state
+        u_start = u_end
+        du = 0.0
+    zfac = 0.0
+    if metals:
+        z = metallicity[i]
+        zfac = (0.0 if z < 0.0 else z) / solar  # (np.maximum(Z, 0): nan stays nan)
+    su = units[0]
+    un, x, fh = cool_update(u_start * su, rho[k] * units[1] * units[3], du * units[2], dtk * units[4],
+                            not (no_cool_until[i] <= ti), zfac, ne[i], u_floor, T_floor, par, mtab, mg, ctab, cg)
+    entropy[i], u_field[i] = entropy_for_u(un / su, dAdt[i], lag[i], rg[k], g1)
+    ne[i] = x
+    nhi[i] = fh
+
+
+@njit(cache=True, error_model="numpy")
+def cool_field_kernel(gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units, metals,
+                      metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """The cooling module's step on SPH's fields in one pass, one thread: for each active gas particle
+    gas[k] (type-relative), the energy and du/dt from the entropy (gadgetpy.sph.thermal.entropy_state;
+    rho, rg = rho^(gamma-1) aligned with gas), the implicit update (cool_update, cgs), the new entropy
+    and u written back (entropy_for_u), the electron and neutral hydrogen abundances stored in ne and nhi
+    (ne holds the previous step's on entry: the solve's start). dt: the steps of gas (code time); h:
+    HubbleParam of comoving runs' code units (else 1); units = (specific energy, h^2, specific energy /
+    time, density, time) [cgs per code unit]; metallicity (with metals) the Metallicity field, solar
+    the table's solar metal fraction."""
+    for k in range(gas.shape[0]):
+        cool_field_particle(k, gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units,
+                            metals, metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def cool_field_kernel_threads(gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units, metals,
+                              metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """cool_field_kernel over numba's threads (each particle independent: the same bits)."""
+    for k in prange(gas.shape[0]):
+        cool_field_particle(k, gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units,
+                            metals, metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg)
 
 
 @njit(cache=True, error_model="numpy")

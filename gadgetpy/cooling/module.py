@@ -65,13 +65,29 @@ class CoolingModule(Module):
         return rho, z_metal
 
     def subgrid(self, sim, active, interval):
-        from gadgetpy.cooling.api import cool_gas
-
         gas = active.of_type(0)
         if not len(gas):
             return
         p, hydro = sim.particles, sim.hydro
-        dt = interval.subset(active.range_of(0)).dt / self.h
+        dt = interval.subset(active.range_of(0)).dt
+        fields = hydro.kernel_fields(gas)
+        if fields is None:  # pressure-entropy SPH or isothermal gas: through hydro.state and set_u
+            self._subgrid_arrays(sim, gas, dt)
+        else:
+            from gadgetpy.cooling.api import cool_gas_fields
+
+            cool_gas_fields(gas, fields, dt, self._redshift(sim), p.metallicity if self.metals else None, p.cool_ne,
+                            p.cool_nhi, sim.ti, self.tables, sim.units, h=self.h, u_floor=self.u_floor,
+                            T_floor=self.t_floor)
+        self.stats["updates"] += len(gas)
+
+    def _subgrid_arrays(self, sim, gas, dt):
+        """subgrid through the thermal interface's array calls (any formulation of SPH; the same bits
+        as cool_gas_fields where both apply)."""
+        from gadgetpy.cooling.api import cool_gas
+
+        p, hydro = sim.particles, sim.hydro
+        dt = dt / self.h
         u_end, du, rho_code = hydro.state(gas)  # (one call: one power of the density)
         du = du * self.h
         u_start = u_end - du * dt
@@ -87,7 +103,6 @@ class CoolingModule(Module):
         hydro.set_u(gas, u_new, rho=rho_code)
         p.cool_ne[gas] = ne
         p.cool_nhi[gas] = nhi
-        self.stats["updates"] += len(gas)
 
     def timestep_limit(self, sim, active):
         """CoolingTimestepFactor times the cooling time u / |du/dt| of the active gas (heated gas:

@@ -26,10 +26,62 @@ they read and set physical quantities, and SPH keeps A consistent:
                                      (blastwave feedback switches cooling off, Stinson et al. 2006)
     hydro.set_no_cooling_until(idx, tick)
 
+For a numba kernel that reads and sets the energies of many particles in one pass (cooling, every
+step, on all the active gas), without the gathers and scatters of the calls above:
+
+    hydro.kernel_fields(idx)         None unless the gas follows the entropy formulation (not
+                                     pressure-entropy SPH, not isothermal: use state and set_u then);
+                                     else a KernelFields tuple: the physical density of idx, its
+                                     power rho^(gamma-1), and the whole particle fields the kernel
+                                     reads and writes in place (entropy, dA/dt, lag, u, the no-cooling
+                                     tick), with gamma - 1
+    entropy_state(A, dAdt, lag, rg, g1)  -> (u, du/dt) of one particle, the bits of state()
+    entropy_for_u(u, dAdt, lag, rg, g1)  -> (A, u): what set_u() stores in the entropy and in u
+
 The override and the decoupling cost nothing unless a module enables them in its setup
 (``enable_pressure_override``, ``enable_decoupling``), on every rank.
 """
+from typing import NamedTuple
+
 import numpy as np
+from numba import njit
+
+
+class KernelFields(NamedTuple):
+    """What a kernel needs to read and set the energies of gas particles idx (kernel_fields):
+    rho, rg are aligned with idx; the fields are whole (type-relative) arrays, indexed by idx."""
+    rho: np.ndarray  # physical density of idx (density(idx))
+    rg: np.ndarray  # rho^(gamma - 1), numpy's power (the bits state() and set_u() use)
+    entropy: np.ndarray  # A (written by entropy_for_u's first value)
+    dAdt: np.ndarray
+    lag: np.ndarray  # t - t_A: A is predicted as A + dA/dt lag
+    u: np.ndarray  # the field u (written by entropy_for_u's second value)
+    no_cooling_until: np.ndarray  # tick: radiative cooling off while it is > the current tick
+    g1: float  # gamma - 1
+
+
+@njit(cache=True, error_model="numpy")
+def _predicted(A, dAdt, lag):
+    """A + dA/dt lag, at least A / 2 (as np.maximum: nan propagates)."""
+    a = A + dAdt * lag
+    h = 0.5 * A
+    return a if (a >= h or a != a) else h
+
+
+@njit(cache=True, error_model="numpy")
+def entropy_state(A, dAdt, lag, rg, g1):
+    """u and du/dt of one particle of the entropy formulation (A, dA/dt and lag its fields, rg =
+    rho_phys^(gamma-1)): the operations of Thermal.state, so the same bits."""
+    return _predicted(A, dAdt, lag) * rg / g1, dAdt * rg / g1
+
+
+@njit(cache=True, error_model="numpy")
+def entropy_for_u(u, dAdt, lag, rg, g1):
+    """(A, u_field): the entropy that Thermal.set_u stores for the physical energy u (so that the
+    prediction at the current time gives u), and the u that SPH then stores in its field u (from the
+    predicted A, as SPHModule._set_u); the operations of both, so the same bits."""
+    A = g1 * u / rg - dAdt * lag
+    return A, _predicted(A, dAdt, lag) * rg / g1
 
 
 class Thermal:
@@ -99,6 +151,17 @@ class Thermal:
             a_pred = g1 * u / (self.density(idx) if rho is None else rho) ** g1
         p.entropy[idx] = a_pred - p.dAdt[idx] * sph.lag[idx]
         sph._set_u(self.sim, idx)
+
+    def kernel_fields(self, idx):
+        """KernelFields for a numba kernel over gas particles idx (with entropy_state and entropy_for_u),
+        or None where the gas does not follow the entropy formulation (pressure-entropy SPH, isothermal
+        gas: the kernel's caller uses state and set_u)."""
+        p, sph = self.sim.particles, self.sph
+        if sph.isothermal or sph.pressure_entropy:
+            return None
+        g1 = sph.gamma - 1.0
+        rho = p.rho[idx] * self._a3inv()
+        return KernelFields(rho, rho ** g1, p.entropy, p.dAdt, sph.lag, p.u, p.sph_no_cooling_until, g1)
 
     def du_dt(self, idx):
         """Physical du/dt from the hydrodynamics of the last force computation."""
