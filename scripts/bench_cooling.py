@@ -220,6 +220,7 @@ def run_share(a):
           f"per update), SPH {med[3]:.3f} s ({1e6 * med[3] / n_updates:.2f} us per particle-update); cooling share "
           f"{np.median(r[:, 2] / r[:, 0]):.4f} of the run, {np.median(r[:, 2] / (r[:, 2] + r[:, 3])):.4f} of cooling + SPH "
           f"(wall, cpu.txt's parts); CPU: cooling {med[4]:.3f} s of {med[1]:.2f} s, share {np.median(r[:, 4] / r[:, 1]):.4f}")
+    share = {"CPU": np.median(r[:, 4] / r[:, 1]), "wall": np.median(r[:, 2] / r[:, 0])}
     if a.perf:
         counts = {}
         for cooling in (True, False):
@@ -236,6 +237,11 @@ def run_share(a):
         print(f"perf: instructions:u with cooling {counts[True]:.4e}, without {counts[False]:.4e}: the module adds "
               f"{extra:.4e}, {extra / counts[True]:.4f} of the run (incl. start-up: reading the tables, loading the "
               f"kernels)")
+        share["instructions"] = extra / counts[True]
+    print(f"COOLING SHARE of the run (issue 13's target: under 10%): " + ", ".join(
+        f"{100 * v:.2f}% of the {k} {'time' if k != 'instructions' else '(perf, cooling on minus off)'}"
+        + (f" (median of {a.repeats})" if k != "instructions" else "") for k, v in share.items())
+        + f"; load average {os.getloadavg()[0]:.1f} at the end", flush=True)
 
 
 if __name__ == "__main__":

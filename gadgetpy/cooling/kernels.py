@@ -38,6 +38,8 @@ MAX_IT = 200
 FIRST_PROBE = 0.1  # largest first bracketing step in T (then factors BRACKET_FACTOR)
 TOL_CHANGE = 1e-4  # tolerance of the implicit solve: |R| below this fraction of the explicit change
 TOL_H = 1e-11  # |ln u(T) - ln u| at which the temperature of given u is accepted
+INV_LN10 = 1.0 / math.log(10.0)
+LN_FIRST_PROBE = math.log(1.0 + FIRST_PROBE)
 
 
 @njit(cache=True, error_model="numpy")
@@ -354,8 +356,14 @@ def state_T_slopes(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
 def state_T(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
     """Equilibrium state at temperature T: returns (u [erg/g], heating - cooling [erg s^-1 cm^-3],
     x = n_e / n_H, n_HI / n_H, primordial cooling, metal cooling [erg s^-1 cm^-3])."""
+    return state_T_at(T, math.log10(T), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0)
+
+
+@njit(cache=True, error_model="numpy")
+def state_T_at(T, lg, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
+    """state_T with lg = log10 T given (the implicit solve has ln T: lg = ln T / ln 10, one logarithm
+    less per probe than log10(exp(ln T)), equal to it to an ulp or two)."""
     y = par[1]
-    lg = math.log10(T)
     c = coefficients_at(T, lg, ctab, cg)
     p0 = par[3] * ss
     p1 = par[4] * ss
@@ -381,10 +389,10 @@ def _state(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0, want_d):
 
 @njit(cache=True, error_model="numpy")
 def particle_setup(rho, zfac, par, mtab, mg):
-    """n_H, log10 n_H, the Rahmati et al. (2013, eq. 14) self-shielding factor of the photo rates, and
-    the metal cooling at T_CMB."""
+    """n_H, log10 n_H (only the metal table uses it: 0 where zfac is not positive), the Rahmati et al.
+    (2013, eq. 14) self-shielding factor of the photo rates, and the metal cooling at T_CMB."""
     nH = max(par[0] * rho / PROTONMASS, 1e-30)  # (guards log and 1 / n_e against rho = 0)
-    lognH = math.log10(nH)
+    lognH = math.log10(nH) if zfac > 0.0 else 0.0
     ss = 1.0
     if par[9] > 0.0:
         q = nH / par[9]
@@ -508,7 +516,6 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     Rp = -step / u_old
     Qp = _log_ratio(u_old, u_old + step)
     r = min(FIRST_PROBE, 2.0 * abs(step) / u_old)
-    t1 = tp + sgn * math.log(1.0 + r)
     tol_R = max(TOL_CHANGE * abs(step) / u_old, 1e-12)
     # Newton: the first probe at the root of Q's tangent at T_old (R's where u_old + dt f_old <= 0), with
     # the analytic derivatives of state_T_slopes; Q' (R') > 0 on the way to the root between u_old and
@@ -517,6 +524,7 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     # root, else the bracketing goes on from it. Without derivatives (exact rates) or with the root
     # farther than a factor 1 + FIRST_PROBE in T: the probe above.
     newton = False
+    tn = tp
     if du0 == du0 and dlam0 == dlam0:
         w0 = u_old + step
         if w0 > 0.0:
@@ -525,9 +533,9 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
         else:
             dR = (du0 - dt * dlam0 / rho) / u_old
             tn = tp - Rp / dR if dR > 0.0 else tp
-        if sgn * (tn - tp) > 0.0 and abs(tn - tp) < math.log(1.0 + FIRST_PROBE):
-            t1 = tn
+        if sgn * (tn - tp) > 0.0 and abs(tn - tp) < LN_FIRST_PROBE:
             newton = True
+    t1 = tn if newton else tp + sgn * math.log(1.0 + r)  # (the logarithm only where it is the probe)
     xg = x
     found = False
     R1 = 0.0
@@ -535,11 +543,12 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     lu, lx, lh = u0, x, fH0  # state at the latest probe
     pu, px, ph = u0, x, fH0  # state at the probe before it (tp)
     for k in range(600):
-        s1 = state_T(math.exp(t1), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
+        T1 = math.exp(t1)
+        s1 = state_T_at(T1, t1 * INV_LN10, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
         xg = s1[2]
         pu, px, ph = lu, lx, lh
         lu, lx, lh = s1[0], s1[2], s1[3]
-        if sgn < 0.0 and (s1[0] <= u_floor or math.exp(t1) <= T_floor):
+        if sgn < 0.0 and (s1[0] <= u_floor or T1 <= T_floor):
             Tf, uf, lamf, xf, fH0f = T_floor, 0.0, 0.0, xg, 0.0
             if T_floor > 0.0:
                 sF = state_T(T_floor, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
@@ -609,7 +618,7 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
                 tc = _secant(b, Rb, Qb, a, Ra, Qa, 0.5 * (a + b))
                 if not ((tc - a) * (tc - b) < 0.0):
                     tc = 0.5 * (a + b)
-        sc = state_T(math.exp(tc), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
+        sc = state_T_at(math.exp(tc), tc * INV_LN10, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
         xg = sc[2]
         wc = u_old + dt * (sc[1] / rho + du)
         Rc = (sc[0] - wc) / u_old
