@@ -17,6 +17,10 @@ Layout of the parameter vector ``par`` (see tables.CoolingTables.parameters):
 10 T_CMB(z) [K], 11 Compton coefficient 4 sigma_T a T_CMB^4 k / (m_e c) [erg s^-1 K^-1].
 ``mtab`` is log10(Lambda_Z / n_H^2) at solar metallicity on the grid ``mg`` = (log10 n_H of the
 first row, its step, log10 T of the first column, its step).
+
+The small helpers (coefficient interpolation, abundances, rates, particle set-up, the secant step)
+are inlined by numba (inline="always"): 13% fewer instructions per update on the cooling box's
+state (docs/cooling.md, "Session 8") for a few seconds more of cold compile.
 """
 import math
 
@@ -98,7 +102,7 @@ def coefficient_table(l0, dl, n):
     return tab
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coefficients_at(T, lg, ctab, cg):
     """The KWH96 coefficients at T (lg = log10 T): linear interpolation in log10 T of the table ctab
     (grid cg = (log10 T of row 0, step)), or coefficients(T) itself outside the table or when ctab has
@@ -119,7 +123,7 @@ def coefficients_at(T, lg, ctab, cg):
             a[11] + d * (b[11] - a[11]), a[12] + d * (b[12] - a[12]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coefficients_slopes_at(T, lg, ctab, cg):
     """coefficients_at and the derivatives of its interpolant with respect to ln T (the slope of the
     table's segment: exact for the interpolant, which is what the kernels solve with). Returns
@@ -145,7 +149,7 @@ def coefficients_slopes_at(T, lg, ctab, cg):
     return c, dc, True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def fractions(x, nH, y, c, p0, p1, p2):
     """KWH96 eqs. 33-38 for a given electron abundance x = n_e / n_H.
 
@@ -173,7 +177,7 @@ def fractions(x, nH, y, c, p0, p1, p2):
     return F, fH0, fHp, fHe0, fHep, fHepp
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _fraction_derivatives(c, dc, inv_ne, dinv, p0, p1, p2, fH0, fHep, fHepp, y):
     """Derivatives of fractions() along one direction: dc the change of the coefficients, dinv that of
     1 / n_e. Returns (dfH0, dfHe0, dfHep, dfHepp, dF) (dfHp = -dfH0)."""
@@ -195,7 +199,7 @@ def _fraction_derivatives(c, dc, inv_ne, dinv, p0, p1, p2, fH0, fHep, fHepp, y):
     return dfH0, dfHe0, dfHep, dfHepp, -dfH0 + y * (dfHep + 2.0 * dfHepp)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve_x(nH, y, c, p0, p1, p2, x0):
     """Electron abundance in ionisation equilibrium at fixed T (rates c): the root of
     g(x) = F(x) - x on [0, 1 + 2y]. F decreases with x (more electrons: more recombinations per
@@ -255,7 +259,7 @@ def solve_x(nH, y, c, p0, p1, p2, x0):
     return bx, br[1], br[2], br[3], br[4], br[5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def metal_lambda_slope(lognH, logT, mtab, mg):
     """metal_lambda and its derivative with respect to ln T (that of the bilinear interpolant; zero
     where log T is clamped at the table's edge)."""
@@ -278,14 +282,14 @@ def metal_lambda_slope(lognH, logT, mtab, mg):
     return lam, lam * dv  # d 10^v / d ln T = 10^v dv / d log10 T
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def metal_lambda(lognH, logT, mtab, mg):
     """Lambda_Z / n_H^2 [erg cm^3 s^-1] at solar metallicity: bilinear in (log n_H, log T) of the
     log10 table, clamped at the table's edges (Grackle's Cloudy table, Smith et al. 2017)."""
     return metal_lambda_slope(lognH, logT, mtab, mg)[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _primordial(T, nH, y, c, x, fH0, fHp, fHe0, fHep, fHepp, ss, par):
     """The primordial rates of KWH96 at abundances x, fH*, fHe*: returns (B, cooling, heating), B the
     cooling per electron (cooling = n_e B + inverse Compton) [erg s^-1 cm^-3]."""
@@ -387,7 +391,7 @@ def _state(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0, want_d):
     return s[0], s[1], s[2], s[3], s[4], s[5], math.nan, math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def particle_setup(rho, zfac, par, mtab, mg):
     """n_H, log10 n_H (only the metal table uses it: 0 where zfac is not positive), the Rahmati et al.
     (2013, eq. 14) self-shielding factor of the photo rates, and the metal cooling at T_CMB."""
@@ -466,13 +470,13 @@ def state_u(u, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0, want_d=F
     return math.exp(best_t), best[0], best[1], best[2], best[3], best[6], best[7]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _log_ratio(u, w):
     """ln(u / w) for the implicit solve's Q; nan where the target w is not positive (R is used there)."""
     return math.log(u / w) if w > 0.0 else math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _secant(t0, R0, Q0, t1, R1, Q1, fallback):
     """Root of the line through (t0, Q0) and (t1, Q1), or through the R values where a Q is nan
     (the fallback where the two values are equal)."""

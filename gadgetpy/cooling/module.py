@@ -12,6 +12,12 @@ is in the future (blastwave feedback) are skipped. ElectronAbundance and Neutral
 go to snapshots and restart files (the next solve starts from the stored electron abundance: a
 restart gives the same bits).
 
+With SPH's entropy formulation (the default) all of this is one numba pass over the particle fields
+(``cool_gas_fields``: no gathered temporaries; the u <-> entropy conversion is the thermal
+interface's, ``sim.hydro.kernel_fields`` and ``gadgetpy.sph.thermal.entropy_state`` /
+``entropy_for_u``); pressure-entropy SPH and isothermal gas go through ``hydro.state`` and
+``hydro.set_u`` (``_subgrid_arrays``). Both give the same bits (tests/cooling/test_fused_update.py).
+
 Units: the code's density, energy and time are physical here; in comoving runs the code units
 carry h (GADGET's kpc/h, 1e10 Msun/h, km/s), so the physical density in cgs is rho h^2 in code
 units and a time t / h: the module passes rho h^2, dt / h and du/dt h. The redshift is 1/a - 1 in
