@@ -17,12 +17,17 @@ Layout of the parameter vector ``par`` (see tables.CoolingTables.parameters):
 10 T_CMB(z) [K], 11 Compton coefficient 4 sigma_T a T_CMB^4 k / (m_e c) [erg s^-1 K^-1].
 ``mtab`` is log10(Lambda_Z / n_H^2) at solar metallicity on the grid ``mg`` = (log10 n_H of the
 first row, its step, log10 T of the first column, its step).
+
+The small helpers (coefficient interpolation, abundances, rates, particle set-up, the secant step)
+are inlined by numba (inline="always"): 13% fewer instructions per update on the cooling box's
+state (docs/cooling.md, "Session 8") for a few seconds more of cold compile.
 """
 import math
 
 import numpy as np
 from numba import njit, prange
 
+from gadgetpy.sph.thermal import entropy_for_u, entropy_state
 from gadgetpy.units import BOLTZMANN, PROTONMASS
 
 # KWH96 Table 2 thresholds [K]
@@ -37,6 +42,8 @@ MAX_IT = 200
 FIRST_PROBE = 0.1  # largest first bracketing step in T (then factors BRACKET_FACTOR)
 TOL_CHANGE = 1e-4  # tolerance of the implicit solve: |R| below this fraction of the explicit change
 TOL_H = 1e-11  # |ln u(T) - ln u| at which the temperature of given u is accepted
+INV_LN10 = 1.0 / math.log(10.0)
+LN_FIRST_PROBE = math.log(1.0 + FIRST_PROBE)
 
 
 @njit(cache=True, error_model="numpy")
@@ -95,7 +102,7 @@ def coefficient_table(l0, dl, n):
     return tab
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coefficients_at(T, lg, ctab, cg):
     """The KWH96 coefficients at T (lg = log10 T): linear interpolation in log10 T of the table ctab
     (grid cg = (log10 T of row 0, step)), or coefficients(T) itself outside the table or when ctab has
@@ -116,7 +123,7 @@ def coefficients_at(T, lg, ctab, cg):
             a[11] + d * (b[11] - a[11]), a[12] + d * (b[12] - a[12]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coefficients_slopes_at(T, lg, ctab, cg):
     """coefficients_at and the derivatives of its interpolant with respect to ln T (the slope of the
     table's segment: exact for the interpolant, which is what the kernels solve with). Returns
@@ -142,7 +149,7 @@ def coefficients_slopes_at(T, lg, ctab, cg):
     return c, dc, True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def fractions(x, nH, y, c, p0, p1, p2):
     """KWH96 eqs. 33-38 for a given electron abundance x = n_e / n_H.
 
@@ -170,7 +177,7 @@ def fractions(x, nH, y, c, p0, p1, p2):
     return F, fH0, fHp, fHe0, fHep, fHepp
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _fraction_derivatives(c, dc, inv_ne, dinv, p0, p1, p2, fH0, fHep, fHepp, y):
     """Derivatives of fractions() along one direction: dc the change of the coefficients, dinv that of
     1 / n_e. Returns (dfH0, dfHe0, dfHep, dfHepp, dF) (dfHp = -dfH0)."""
@@ -192,7 +199,7 @@ def _fraction_derivatives(c, dc, inv_ne, dinv, p0, p1, p2, fH0, fHep, fHepp, y):
     return dfH0, dfHe0, dfHep, dfHepp, -dfH0 + y * (dfHep + 2.0 * dfHepp)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve_x(nH, y, c, p0, p1, p2, x0):
     """Electron abundance in ionisation equilibrium at fixed T (rates c): the root of
     g(x) = F(x) - x on [0, 1 + 2y]. F decreases with x (more electrons: more recombinations per
@@ -252,7 +259,7 @@ def solve_x(nH, y, c, p0, p1, p2, x0):
     return bx, br[1], br[2], br[3], br[4], br[5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def metal_lambda_slope(lognH, logT, mtab, mg):
     """metal_lambda and its derivative with respect to ln T (that of the bilinear interpolant; zero
     where log T is clamped at the table's edge)."""
@@ -275,14 +282,14 @@ def metal_lambda_slope(lognH, logT, mtab, mg):
     return lam, lam * dv  # d 10^v / d ln T = 10^v dv / d log10 T
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def metal_lambda(lognH, logT, mtab, mg):
     """Lambda_Z / n_H^2 [erg cm^3 s^-1] at solar metallicity: bilinear in (log n_H, log T) of the
     log10 table, clamped at the table's edges (Grackle's Cloudy table, Smith et al. 2017)."""
     return metal_lambda_slope(lognH, logT, mtab, mg)[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _primordial(T, nH, y, c, x, fH0, fHp, fHe0, fHep, fHepp, ss, par):
     """The primordial rates of KWH96 at abundances x, fH*, fHe*: returns (B, cooling, heating), B the
     cooling per electron (cooling = n_e B + inverse Compton) [erg s^-1 cm^-3]."""
@@ -353,8 +360,14 @@ def state_T_slopes(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
 def state_T(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
     """Equilibrium state at temperature T: returns (u [erg/g], heating - cooling [erg s^-1 cm^-3],
     x = n_e / n_H, n_HI / n_H, primordial cooling, metal cooling [erg s^-1 cm^-3])."""
+    return state_T_at(T, math.log10(T), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0)
+
+
+@njit(cache=True, error_model="numpy")
+def state_T_at(T, lg, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0):
+    """state_T with lg = log10 T given (the implicit solve has ln T: lg = ln T / ln 10, one logarithm
+    less per probe than log10(exp(ln T)), equal to it to an ulp or two)."""
     y = par[1]
-    lg = math.log10(T)
     c = coefficients_at(T, lg, ctab, cg)
     p0 = par[3] * ss
     p1 = par[4] * ss
@@ -378,12 +391,12 @@ def _state(T, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0, want_d):
     return s[0], s[1], s[2], s[3], s[4], s[5], math.nan, math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def particle_setup(rho, zfac, par, mtab, mg):
-    """n_H, log10 n_H, the Rahmati et al. (2013, eq. 14) self-shielding factor of the photo rates, and
-    the metal cooling at T_CMB."""
+    """n_H, log10 n_H (only the metal table uses it: 0 where zfac is not positive), the Rahmati et al.
+    (2013, eq. 14) self-shielding factor of the photo rates, and the metal cooling at T_CMB."""
     nH = max(par[0] * rho / PROTONMASS, 1e-30)  # (guards log and 1 / n_e against rho = 0)
-    lognH = math.log10(nH)
+    lognH = math.log10(nH) if zfac > 0.0 else 0.0
     ss = 1.0
     if par[9] > 0.0:
         q = nH / par[9]
@@ -457,13 +470,13 @@ def state_u(u, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0, want_d=F
     return math.exp(best_t), best[0], best[1], best[2], best[3], best[6], best[7]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _log_ratio(u, w):
     """ln(u / w) for the implicit solve's Q; nan where the target w is not positive (R is used there)."""
     return math.log(u / w) if w > 0.0 else math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _secant(t0, R0, Q0, t1, R1, Q1, fallback):
     """Root of the line through (t0, Q0) and (t1, Q1), or through the R values where a Q is nan
     (the fallback where the two values are equal)."""
@@ -507,7 +520,6 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     Rp = -step / u_old
     Qp = _log_ratio(u_old, u_old + step)
     r = min(FIRST_PROBE, 2.0 * abs(step) / u_old)
-    t1 = tp + sgn * math.log(1.0 + r)
     tol_R = max(TOL_CHANGE * abs(step) / u_old, 1e-12)
     # Newton: the first probe at the root of Q's tangent at T_old (R's where u_old + dt f_old <= 0), with
     # the analytic derivatives of state_T_slopes; Q' (R') > 0 on the way to the root between u_old and
@@ -516,6 +528,7 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     # root, else the bracketing goes on from it. Without derivatives (exact rates) or with the root
     # farther than a factor 1 + FIRST_PROBE in T: the probe above.
     newton = False
+    tn = tp
     if du0 == du0 and dlam0 == dlam0:
         w0 = u_old + step
         if w0 > 0.0:
@@ -524,9 +537,9 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
         else:
             dR = (du0 - dt * dlam0 / rho) / u_old
             tn = tp - Rp / dR if dR > 0.0 else tp
-        if sgn * (tn - tp) > 0.0 and abs(tn - tp) < math.log(1.0 + FIRST_PROBE):
-            t1 = tn
+        if sgn * (tn - tp) > 0.0 and abs(tn - tp) < LN_FIRST_PROBE:
             newton = True
+    t1 = tn if newton else tp + sgn * math.log(1.0 + r)  # (the logarithm only where it is the probe)
     xg = x
     found = False
     R1 = 0.0
@@ -534,11 +547,12 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
     lu, lx, lh = u0, x, fH0  # state at the latest probe
     pu, px, ph = u0, x, fH0  # state at the probe before it (tp)
     for k in range(600):
-        s1 = state_T(math.exp(t1), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
+        T1 = math.exp(t1)
+        s1 = state_T_at(T1, t1 * INV_LN10, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
         xg = s1[2]
         pu, px, ph = lu, lx, lh
         lu, lx, lh = s1[0], s1[2], s1[3]
-        if sgn < 0.0 and (s1[0] <= u_floor or math.exp(t1) <= T_floor):
+        if sgn < 0.0 and (s1[0] <= u_floor or T1 <= T_floor):
             Tf, uf, lamf, xf, fH0f = T_floor, 0.0, 0.0, xg, 0.0
             if T_floor > 0.0:
                 sF = state_T(T_floor, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
@@ -608,7 +622,7 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
                 tc = _secant(b, Rb, Qb, a, Ra, Qa, 0.5 * (a + b))
                 if not ((tc - a) * (tc - b) < 0.0):
                     tc = 0.5 * (a + b)
-        sc = state_T(math.exp(tc), nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
+        sc = state_T_at(math.exp(tc), tc * INV_LN10, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, xg)
         xg = sc[2]
         wc = u_old + dt * (sc[1] / rho + du)
         Rc = (sc[0] - wc) / u_old
@@ -635,19 +649,22 @@ def cool_one(u_old, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab
 
 
 @njit(cache=True, error_model="numpy")
+def cool_update(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """cool_one, or for a skipped particle (cooling off) u + dt du (floored at u_floor) and the
+    equilibrium abundances at that energy. Returns (u_new, x, n_HI / n_H)."""
+    if skip:
+        un = max(u + dt * du, u_floor)
+        nH, lognH, ss, mLcmb = particle_setup(rho, zfac, par, mtab, mg)
+        s = state_u(un, nH, lognH, zfac, mLcmb, ss, par, mtab, mg, ctab, cg, x0)
+        return un, s[3], s[4]
+    return cool_one(u, rho, du, dt, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg)
+
+
+@njit(cache=True, error_model="numpy")
 def cool_particle(i, u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x, out_h):
-    """One particle of cool_kernel: skipped particles get u + dt du (floored at u_floor) and the
-    equilibrium abundances at that energy."""
-    if skip[i]:
-        un = max(u[i] + dt[i] * du[i], u_floor)
-        nH, lognH, ss, mLcmb = particle_setup(rho[i], zfac[i], par, mtab, mg)
-        s = state_u(un, nH, lognH, zfac[i], mLcmb, ss, par, mtab, mg, ctab, cg, x0[i])
-        out_u[i] = un
-        out_x[i] = s[3]
-        out_h[i] = s[4]
-    else:
-        out_u[i], out_x[i], out_h[i] = cool_one(u[i], rho[i], du[i], dt[i], zfac[i], x0[i], u_floor, T_floor,
-                                                par, mtab, mg, ctab, cg)
+    """One particle of cool_kernel (cool_update on the i-th elements)."""
+    out_u[i], out_x[i], out_h[i] = cool_update(u[i], rho[i], du[i], dt[i], skip[i], zfac[i], x0[i], u_floor, T_floor,
+                                               par, mtab, mg, ctab, cg)
 
 
 @njit(cache=True, error_model="numpy")
@@ -666,6 +683,57 @@ def cool_kernel_threads(u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, m
     for i in prange(u.shape[0]):
         cool_particle(i, u, rho, du, dt, skip, zfac, x0, u_floor, T_floor, par, mtab, mg, ctab, cg, out_u, out_x,
                       out_h)
+
+
+@njit(cache=True, error_model="numpy")
+def cool_field_particle(k, gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units, metals,
+                        metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """The module's update of gas particle gas[k] on SPH's fields (cool_field_kernel): the operations, in
+    order, of CoolingModule.subgrid's array path (Thermal.state, the split, cool_gas's conversions,
+    cool_update, Thermal.set_u), so the same bits."""
+    i = gas[k]
+    u_end, du = entropy_state(entropy[i], dAdt[i], lag[i], rg[k], g1)
+    du = du * h
+    dtk = dt[k] / h
+    u_start = u_end - du * dtk
+    if u_start <= 0.0:  # heated by more than its energy: keep the heating, cool from the end state
+        u_start = u_end
+        du = 0.0
+    zfac = 0.0
+    if metals:
+        z = metallicity[i]
+        zfac = (0.0 if z < 0.0 else z) / solar  # (np.maximum(Z, 0): nan stays nan)
+    su = units[0]
+    un, x, fh = cool_update(u_start * su, rho[k] * units[1] * units[3], du * units[2], dtk * units[4],
+                            not (no_cool_until[i] <= ti), zfac, ne[i], u_floor, T_floor, par, mtab, mg, ctab, cg)
+    entropy[i], u_field[i] = entropy_for_u(un / su, dAdt[i], lag[i], rg[k], g1)
+    ne[i] = x
+    nhi[i] = fh
+
+
+@njit(cache=True, error_model="numpy")
+def cool_field_kernel(gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units, metals,
+                      metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """The cooling module's step on SPH's fields in one pass, one thread: for each active gas particle
+    gas[k] (type-relative), the energy and du/dt from the entropy (gadgetpy.sph.thermal.entropy_state;
+    rho, rg = rho^(gamma-1) aligned with gas), the implicit update (cool_update, cgs), the new entropy
+    and u written back (entropy_for_u), the electron and neutral hydrogen abundances stored in ne and nhi
+    (ne holds the previous step's on entry: the solve's start). dt: the steps of gas (code time); h:
+    HubbleParam of comoving runs' code units (else 1); units = (specific energy, h^2, specific energy /
+    time, density, time) [cgs per code unit]; metallicity (with metals) the Metallicity field, solar
+    the table's solar metal fraction."""
+    for k in range(gas.shape[0]):
+        cool_field_particle(k, gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units,
+                            metals, metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def cool_field_kernel_threads(gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units, metals,
+                              metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg):
+    """cool_field_kernel over numba's threads (each particle independent: the same bits)."""
+    for k in prange(gas.shape[0]):
+        cool_field_particle(k, gas, rho, rg, entropy, dAdt, lag, u_field, no_cool_until, ti, g1, dt, h, units,
+                            metals, metallicity, solar, ne, nhi, u_floor, T_floor, par, mtab, mg, ctab, cg)
 
 
 @njit(cache=True, error_model="numpy")
