@@ -9,7 +9,7 @@ from gadgetpy.sph import kernels
 from gadgetpy.sph.density import compute_densities
 from gadgetpy.sph.neighbours import Grid
 
-from sph_brute import brute_density
+from sph_brute import brute_density, brute_y
 
 KIDS = list(kernels.NAMES)
 
@@ -156,3 +156,54 @@ def test_too_few_particles_stops_with_id_and_h():
     mass = np.full(5, 0.2)
     with pytest.raises(UserError, match=r"gas particle ID \d+ .*cannot find its neighbours: smoothing length h ="):
         _density(pos, mass, np.zeros((5, 3)), None, kernels.CUBIC, 64, dev=1.0)
+
+
+def test_final_pass_is_one_newton_step_onto_the_constraint():
+    """With a +-1 window (MaxNumNgbDeviation of params/kelvin_helmholtz.yml) the final kernel pass is taken one Newton
+    step further (sph/density.py), and every output of that pass (the pressure-entropy call:
+    rho, f, N, y, dy/dh, dn/dh) must belong to the one h returned. Perturbed lattice, cubic
+    spline, DesNumNgb 64, masses and weights varying by particle; the twins (sph_brute) evaluate
+    the defining sums at the returned h independently (rounding: 1e-12).
+
+    Bound on the residual: the iteration stops at some h0 with |g0| = |N(h0) - DesNumNgb| <= dev,
+    and the step to h1 = h0 - g0 / N'(h0) leaves, by Taylor's theorem, g1 = N''(xi) d^2 / 2 with
+    d = g0 / N'(h0) and xi between h0 and h1: |g1| <= max|N''| (dev / min N')^2 / 2 over
+    |h - h1| <= dev / min N'. N' and N'' are taken here from the brute-force N(h) on a fine
+    stencil over that interval (N ~ h^3 gives ~dev^2 / (3 N) = 0.005 against the window's 1;
+    without the step the residuals fill the window)."""
+    rng = np.random.default_rng(11)
+    box = np.ones(3)
+    pos = (lattice_positions(8, 1.0) + rng.normal(0.0, 0.025, (512, 3))) % 1.0
+    n = len(pos)
+    vel = rng.normal(0, 1, (n, 3))
+    mass = rng.uniform(0.5, 1.5, n) / n
+    weight = rng.uniform(0.5, 2.0, n)
+    kid, ndes, dev = kernels.CUBIC, 64, 1.0
+    h0 = (3 * ndes / (4 * np.pi * n)) ** (1 / 3)
+    out = {k: np.zeros(n) for k in ("h", "rho", "f", "divv", "curl", "nngb", "y", "dydh", "dndh")}
+    compute_densities(Grid(pos, box, 1.1 * h0), vel, mass, weight, np.ones(n, bool), np.full(n, 0.8 * h0), out,
+                      kid, ndes, dev, 0.0, 0.0, np.arange(1, n + 1), 8.0, want_y=True)
+    h = out["h"]
+    assert h.max() < 0.45  # minimum image valid for the twins
+    rho, f, _, _, nngb = brute_density(pos, vel, mass, h, kid, box)
+    y, dydh, dndh = brute_y(pos, weight, mass, h, kid, box)
+    for key, ref in (("rho", rho), ("f", f), ("nngb", nngb), ("y", y), ("dydh", dydh), ("dndh", dndh)):
+        np.testing.assert_allclose(out[key], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max(), err_msg=key)
+    # dN/dh = (4 pi / 3) h^3 dn/dh + 3 N / h; its spread over the interval from N(h) on a stencil
+    dn1 = 4 * np.pi / 3 * h**3 * dndh + 3 * nngb / h
+    span = 1.5 * dev / dn1
+    steps = np.linspace(-1.0, 1.0, 7)
+    dx = pos[:, None, :] - pos[None, :, :]
+    r = np.sqrt(((dx - np.round(dx)) ** 2).sum(-1))
+    near = r < 0.45
+    nvals = []
+    for s in steps:
+        q = np.where(near, r / (h + s * span)[:, None], 2.0)
+        nvals.append(4 * np.pi / 3 * kernels.kernel_values(kid, q.ravel())[0].reshape(n, n).sum(1))
+    nvals = np.array(nvals)
+    ds = span * (steps[1] - steps[0])
+    d1 = np.diff(nvals, axis=0) / ds
+    d2 = np.diff(nvals, 2, axis=0) / ds**2
+    bound = 0.5 * np.abs(d2).max(0) * (dev / d1.min(0)) ** 2
+    g = np.abs(out["nngb"] - ndes)
+    assert np.all(g <= bound), (g.max(), bound[np.argmax(g - bound)])
