@@ -5,8 +5,10 @@ phase, against the linear growth rate of the profile (linear_growth_rate).
 
 Verdict: the growth rate fitted over the linear phase within 10% of the linear IVP's fitted the
 same way, and M(t) within a factor 2 of the linear IVP's at every time in the fit window (a
-converged code follows the IVP while M is small). At the scene's n = 64 SPH falls short (0.58 of
-the IVP's rate: docs/benchmarks.md, "Kelvin-Helmholtz"), so the verdict is FAILED there.
+converged code follows the IVP while M is small). At the scene's n = 64 SPH falls short, so the
+verdict is FAILED there: with h on the constraint (since 025142f) the mode decays at n = 32 and 64
+(docs/benchmarks.md, "Kelvin-Helmholtz growth, session 8"; 0.58 of the IVP's rate before, with
+the +-1 window's frozen h).
 
     python scripts/kh_check.py OUTPUT_DIR [--fit 0.3 0.9]
     python scripts/kh_check.py --run [--n 64] [--pe 0|1] [--tmax 1.5] [--fit 0.3 0.9]
