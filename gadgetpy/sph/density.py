@@ -24,7 +24,7 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from gadgetpy.sph.kernels import w_dw
-from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, gather_segments
+from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, cell_boxes, gather_segments
 
 OK, NEED_RADIUS, NO_CONVERGENCE = 0, 1, 2
 MAX_ITER = 200
@@ -32,7 +32,7 @@ FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 
 @njit(cache=True, parallel=True)
-def density_loop(tcells, crad, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass, weight, active,
+def density_loop(tcells, crad, nc, cs, box, periodic, start, cellbox, x, y, z, vx, vy, vz, mass, weight, active,
                  hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                  h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed,
                  nthreads):
@@ -41,14 +41,14 @@ def density_loop(tcells, crad, nc, cs, box, periodic, start, cell, x, y, z, vx, 
     nt = tcells.size
     nblocks = min(nt, 16 * nthreads)
     for b in prange(nblocks):
-        _density_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, nc, cs, box, periodic, start, cell,
+        _density_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, nc, cs, box, periodic, start, cellbox,
                        x, y, z, vx, vy, vz, mass, weight, active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                        h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status,
                        rneed)
 
 
 @njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
-def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass,
+def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, cellbox, x, y, z, vx, vy, vz, mass,
                    weight, active, hguess, rc, kid, ndes, dev, hmin, bias, want_y,
                    h_out, rho_out, f_out, divv_out, curl_out, nngb_out, y_out, dydh_out, dndh_out, status, rneed):
     """The density loop over the target cells tcells[t_begin:t_end] (one thread's block)."""
@@ -61,7 +61,7 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, c
     for t in range(t_begin, t_end):
         c = tcells[t]
         m, nseg, buffers, segments = gather_segments(c, crad[t], crad[t], dummy, False, nc, cs, box, periodic, start,
-                                                     cell, x, y, z, dummy, buffers, segments)
+                                                     cellbox, x, y, z, dummy, buffers, segments)
         bx, by, bz, bidx, cj, cr = buffers
         if ck.size < cj.size:
             ck = np.empty(cj.size, dtype=np.int64)
@@ -243,6 +243,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
     rneed = np.zeros(n)
     done = np.zeros(n, dtype=np.bool_)
     rounds = 0
+    cellbox = cell_boxes(grid.cell_start, grid.x, grid.y, grid.z, np.zeros(1), False)
     todo = s_active
     s_reach = np.zeros(n)  # the largest radius searched around each target
     while True:
@@ -251,7 +252,7 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
         tcells, crad = target_cells(todo, grid.cell, s_rc)
         if tcells.size == 0:
             break
-        density_loop(tcells, crad, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.cell, grid.x,
+        density_loop(tcells, crad, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, cellbox, grid.x,
                      grid.y, grid.z, s_vx, s_vy, s_vz, s_mass, s_weight, todo, s_h, s_rc, kid, float(ndes), float(dev),
                      float(hmin), float(bias), want_y, res["h"], res["rho"], res["f"], res["divv"], res["curl"],
                      res["nngb"], res["y"], res["dydh"], res["dndh"], status, rneed, get_num_threads())

@@ -40,11 +40,11 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from gadgetpy.sph.kernels import w_dw
-from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, gather_segments
+from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, cell_boxes, gather_segments
 
 
 @njit(cache=True, parallel=True)
-def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass, h, hinv_all,
+def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cellbox, x, y, z, vx, vy, vz, mass, h, hinv_all,
                hinv4_all, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2,
                fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
     # a thin parallel shell over blocks of target cells; the work is in the serial _force_block
@@ -53,12 +53,12 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z,
     nblocks = min(nt, 16 * nthreads)
     for b in prange(nblocks):
         _force_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, hcell, nc, cs, box, periodic, start,
-                     cell, x, y, z, vx, vy, vz, mass, h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active,
+                     cellbox, x, y, z, vx, vy, vz, mass, h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active,
                      kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb)
 
 
 @njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
-def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass,
+def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, cellbox, x, y, z, vx, vy, vz, mass,
                  h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw,
                  cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb):
     """The force loop over the target cells tcells[t_begin:t_end] (one thread's block); hinv_all
@@ -68,7 +68,7 @@ def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, sta
     for t in range(t_begin, t_end):
         c = tcells[t]
         m, nseg, buffers, segments = gather_segments(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start,
-                                                     cell, x, y, z, h, buffers, segments)
+                                                     cellbox, x, y, z, h, buffers, segments)
         bx, by, bz, bidx, nb, r2buf = buffers
         for i in range(start[c], start[c + 1]):
             if not active[i]:
@@ -176,7 +176,8 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
     nngb = np.zeros(n, dtype=np.int64)
     hinv = 1.0 / s["h"]
     hinv4 = hinv * hinv * hinv * hinv  # (the loop's old per-pair 1 / h_j and product, to the bit)
-    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.cell, grid.x,
+    cellbox = cell_boxes(grid.cell_start, grid.x, grid.y, grid.z, s["h"], True)
+    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, cellbox, grid.x,
                grid.y, grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
                np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], hinv, hinv4, s["rho"], s["pterm"], s["csnd"], s["avisc"],
                s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"],

@@ -210,27 +210,40 @@ def reach_radius(hcell, start, nc, cs, periodic):
             ky = min(ky, nc[1] // 2)
             kz = min(kz, nc[2] // 2)
         for ox in range(-kx, kx + 1):
-            jx = ix + ox
-            if periodic:
-                jx = jx % nc[0]
-            elif jx < 0 or jx >= nc[0]:
+            jx, _, ok = _wrapped(ix + ox, nc[0], 0.0, periodic)
+            if not ok:
                 continue
             for oy in range(-ky, ky + 1):
-                jy = iy + oy
-                if periodic:
-                    jy = jy % nc[1]
-                elif jy < 0 or jy >= nc[1]:
+                jy, _, ok = _wrapped(iy + oy, nc[1], 0.0, periodic)
+                if not ok:
                     continue
                 for oz in range(-kz, kz + 1):
-                    jz = iz + oz
-                    if periodic:
-                        jz = jz % nc[2]
-                    elif jz < 0 or jz >= nc[2]:
+                    jz, _, ok = _wrapped(iz + oz, nc[2], 0.0, periodic)
+                    if not ok:
                         continue
                     j = (jx * nc[1] + jy) * nc[2] + jz
                     if out[j] < r:
                         out[j] = r
     return out
+
+
+@njit(cache=True, inline="always")
+def _wrapped(j, n, length, periodic):
+    """Cell index j along an axis of n cells: (index inside the grid, shift of the periodic image
+    that brings cell j's particles there, whether j is a cell at all: an open grid has none outside
+    [0, n)). The shift is k * length for the k whole periods between j and its image; counted by
+    steps rather than by integer division (j is at most a few periods away, and a 64-bit division
+    costs tens of cycles in the innermost cell loop); the same value as ((j - w) // n) * length."""
+    if not periodic:
+        return j, 0.0, j >= 0 and j < n
+    k = 0
+    while j < 0:
+        j += n
+        k -= 1
+    while j >= n:
+        j -= n
+        k += 1
+    return j, k * length, True
 
 
 @njit(cache=True, inline="always")
@@ -241,68 +254,9 @@ def gather_cells(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start
     ``use_hcell`` a cell j is taken only if its gap to cell c is below max(rown, hcell[j])
     (rown: the largest h of cell c's targets; radius: the reach of any cell's h over cell c),
     otherwise if the gap is below ``radius``."""
-    iz = c % nc[2]
-    iy = (c // nc[2]) % nc[1]
-    ix = c // (nc[1] * nc[2])
-    rmax = radius
-    kx = int(math.ceil(radius / cs[0]))
-    ky = int(math.ceil(radius / cs[1]))
-    kz = int(math.ceil(radius / cs[2]))
-    cap = bx.size
-    m = 0
-    for ox in range(-kx, kx + 1):
-        jx = ix + ox
-        sx = 0.0
-        if periodic:
-            w = jx % nc[0]
-            sx = ((jx - w) // nc[0]) * box[0]
-            jx = w
-        elif jx < 0 or jx >= nc[0]:
-            continue
-        gx = max(abs(ox) - 1, 0) * cs[0]
-        for oy in range(-ky, ky + 1):
-            jy = iy + oy
-            sy = 0.0
-            if periodic:
-                w = jy % nc[1]
-                sy = ((jy - w) // nc[1]) * box[1]
-                jy = w
-            elif jy < 0 or jy >= nc[1]:
-                continue
-            gy = max(abs(oy) - 1, 0) * cs[1]
-            for oz in range(-kz, kz + 1):
-                jz = iz + oz
-                sz = 0.0
-                if periodic:
-                    w = jz % nc[2]
-                    sz = ((jz - w) // nc[2]) * box[2]
-                    jz = w
-                elif jz < 0 or jz >= nc[2]:
-                    continue
-                gz = max(abs(oz) - 1, 0) * cs[2]
-                j = (jx * nc[1] + jy) * nc[2] + jz
-                s0 = start[j]
-                s1 = start[j + 1]
-                if s1 == s0:
-                    continue
-                lim = rmax
-                if use_hcell:
-                    lim = max(rown, hcell[j])
-                if gx * gx + gy * gy + gz * gz >= lim * lim:
-                    continue
-                if m + (s1 - s0) > cap:
-                    m += s1 - s0
-                    cap = -1
-                    continue
-                for s in range(s0, s1):
-                    bx[m] = x[s] + sx
-                    by[m] = y[s] + sy
-                    bz[m] = z[s] + sz
-                    bidx[m] = s
-                    m += 1
-    if cap < 0:
-        return -m
-    return m
+    none2 = bx[:0].reshape((0, 1))  # the run records are not kept (never touched)
+    return _gather_runs(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, none2, x, y, z, bx, bx, by,
+                        bz, bidx, False, bidx, none2, bx)[0]
 
 
 @njit(cache=True)
@@ -335,48 +289,134 @@ def alloc_segments(cap):
     return np.empty(cap + 1, dtype=np.int64), np.empty((cap, 7)), np.empty(cap)
 
 
+@njit(cache=True)
+def cell_boxes(start, x, y, z, h, use_h):
+    """Per cell of the grid: the bounding box of its particles' positions (lo x, y, z, hi x, y, z;
+    sorted order) and, with ``use_h``, their largest h (else 0): what ``gather_segments`` needs of
+    each run, found once per loop rather than once per gather of a target cell. (Empty cells:
+    zeros, never read.)"""
+    ncell = start.size - 1
+    out = np.zeros((ncell, 7))
+    for c in range(ncell):
+        s0 = start[c]
+        s1 = start[c + 1]
+        if s1 == s0:
+            continue
+        lx = hx = x[s0]
+        ly = hy = y[s0]
+        lz = hz = z[s0]
+        hm = 0.0
+        for s in range(s0, s1):
+            lx = min(lx, x[s])
+            ly = min(ly, y[s])
+            lz = min(lz, z[s])
+            hx = max(hx, x[s])
+            hy = max(hy, y[s])
+            hz = max(hz, z[s])
+            if use_h:
+                hm = max(hm, h[s])
+        out[c, 0] = lx
+        out[c, 1] = ly
+        out[c, 2] = lz
+        out[c, 3] = hx
+        out[c, 4] = hy
+        out[c, 5] = hz
+        out[c, 6] = hm
+    return out
+
+
 @njit(cache=True, inline="always")
-def gather_segments(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, cell, x, y, z, h, buffers,
+def _gather_runs(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, cellbox, x, y, z, h, bx, by, bz,
+                 bidx, runs, sstart, sbox, bh):
+    """gather_cells, and with ``runs`` each gathered cell's run: its start in the buffers, its
+    bounding box shifted with its positions (``cellbox`` + the shift: rounding is monotonic, so the
+    min and max of the shifted positions are the shifted min and max, to the bit) and its largest
+    h; with ``runs`` and ``use_hcell`` each candidate's h in ``bh``. Returns (count, runs), the
+    count -needed when the buffers are too small."""
+    iz = c % nc[2]
+    iy = (c // nc[2]) % nc[1]
+    ix = c // (nc[1] * nc[2])
+    kx = int(math.ceil(radius / cs[0]))
+    ky = int(math.ceil(radius / cs[1]))
+    kz = int(math.ceil(radius / cs[2]))
+    cap = bx.size
+    m = 0
+    nseg = 0
+    for ox in range(-kx, kx + 1):
+        jx, sx, ok = _wrapped(ix + ox, nc[0], box[0], periodic)
+        if not ok:
+            continue
+        gx = max(abs(ox) - 1, 0) * cs[0]
+        for oy in range(-ky, ky + 1):
+            jy, sy, ok = _wrapped(iy + oy, nc[1], box[1], periodic)
+            if not ok:
+                continue
+            gy = max(abs(oy) - 1, 0) * cs[1]
+            for oz in range(-kz, kz + 1):
+                jz, sz, ok = _wrapped(iz + oz, nc[2], box[2], periodic)
+                if not ok:
+                    continue
+                gz = max(abs(oz) - 1, 0) * cs[2]
+                j = (jx * nc[1] + jy) * nc[2] + jz
+                s0 = start[j]
+                s1 = start[j + 1]
+                if s1 == s0:
+                    continue
+                lim = radius
+                if use_hcell:
+                    lim = max(rown, hcell[j])
+                if gx * gx + gy * gy + gz * gz >= lim * lim:
+                    continue
+                if m + (s1 - s0) > cap:
+                    m += s1 - s0
+                    cap = -1
+                    continue
+                if runs:
+                    sstart[nseg] = m
+                    sbox[nseg, 0] = cellbox[j, 0] + sx
+                    sbox[nseg, 1] = cellbox[j, 1] + sy
+                    sbox[nseg, 2] = cellbox[j, 2] + sz
+                    sbox[nseg, 3] = cellbox[j, 3] + sx
+                    sbox[nseg, 4] = cellbox[j, 4] + sy
+                    sbox[nseg, 5] = cellbox[j, 5] + sz
+                    sbox[nseg, 6] = cellbox[j, 6]
+                    nseg += 1
+                for s in range(s0, s1):
+                    bx[m] = x[s] + sx
+                    by[m] = y[s] + sy
+                    bz[m] = z[s] + sz
+                    bidx[m] = s
+                    if runs and use_hcell:
+                        bh[m] = h[s]
+                    m += 1
+    if cap < 0:
+        return -m, nseg
+    if runs:
+        sstart[nseg] = m
+    return m, nseg
+
+
+@njit(cache=True, inline="always")
+def gather_segments(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, cellbox, x, y, z, h, buffers,
                     segments):
-    """gather_cells (growing the buffers when they are too small), then the candidates split into
-    runs of one cell's particles (``cell``: the sorted cell index of each particle), each with the
-    bounding box of its gathered (shifted) positions; with ``use_hcell`` also each candidate's h
-    (``h``, sorted order) and each run's largest. Returns (count, runs, buffers, segments).
+    """gather_cells (growing the buffers when they are too small), with the candidates split into
+    runs of one cell's particles, each with the bounding box of its gathered (shifted) positions
+    (``cellbox``: ``cell_boxes`` of the grid); with ``use_hcell`` also each candidate's h (``h``,
+    sorted order) and each run's largest. Returns (count, runs, buffers, segments).
     ``candidates_within`` skips a whole run for a target whose distance to the run's box rules
     out every particle in it: a particle's own test of the candidates, at the cost of a few runs
     rather than of all candidates of the target cell."""
     bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
-    m = gather_cells(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+    sstart, sbox, bh = segments[0], segments[1], segments[2]
+    m, nseg = _gather_runs(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, cellbox, x, y, z, h, bx,
+                           by, bz, bidx, True, sstart, sbox, bh)
     if m < 0:
         buffers = alloc_buffers(-m + 64)
         segments = alloc_segments(-m + 64)
         bx, by, bz, bidx = buffers[0], buffers[1], buffers[2], buffers[3]
-        m = gather_cells(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
-    sstart, sbox, bh = segments[0], segments[1], segments[2]
-    nseg = 0
-    for k in range(m):
-        s = bidx[k]
-        if k == 0 or s != bidx[k - 1] + 1 or cell[s] != cell[s - 1]:
-            sstart[nseg] = k
-            sbox[nseg, 0] = bx[k]
-            sbox[nseg, 1] = by[k]
-            sbox[nseg, 2] = bz[k]
-            sbox[nseg, 3] = bx[k]
-            sbox[nseg, 4] = by[k]
-            sbox[nseg, 5] = bz[k]
-            sbox[nseg, 6] = 0.0
-            nseg += 1
-        g = nseg - 1
-        sbox[g, 0] = min(sbox[g, 0], bx[k])
-        sbox[g, 1] = min(sbox[g, 1], by[k])
-        sbox[g, 2] = min(sbox[g, 2], bz[k])
-        sbox[g, 3] = max(sbox[g, 3], bx[k])
-        sbox[g, 4] = max(sbox[g, 4], by[k])
-        sbox[g, 5] = max(sbox[g, 5], bz[k])
-        if use_hcell:
-            bh[k] = h[s]
-            sbox[g, 6] = max(sbox[g, 6], h[s])
-    sstart[nseg] = m
+        sstart, sbox, bh = segments[0], segments[1], segments[2]
+        m, nseg = _gather_runs(c, radius, rown, hcell, use_hcell, nc, cs, box, periodic, start, cellbox, x, y, z, h,
+                               bx, by, bz, bidx, True, sstart, sbox, bh)
     return m, nseg, buffers, segments
 
 

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from numba import njit
 
-from gadgetpy.sph.neighbours import Grid, alloc_buffers, alloc_segments, candidates_within, gather_segments
+from gadgetpy.sph.neighbours import Grid, alloc_buffers, alloc_segments, candidates_within, cell_boxes, gather_segments
 
 
 @njit(cache=True)
-def _lists(grid_nc, cs, box, periodic, start, cell, x, y, z, h, radius, use_h):
+def _lists(grid_nc, cs, box, periodic, start, x, y, z, h, radius, use_h):
     """Every particle's list by run skipping (buffer entries and r^2, ranges ``lstart``) and every
     cell's gathered candidates (positions as shifted into the buffers and sorted indices, ranges
     ``gstart``), for the full scan in numpy."""
@@ -17,6 +17,7 @@ def _lists(grid_nc, cs, box, periodic, start, cell, x, y, z, h, radius, use_h):
     segments = alloc_segments(64)
     n = x.size
     ncell = start.size - 1
+    cellbox = cell_boxes(start, x, y, z, h, use_h)
     hcell = np.zeros(ncell)
     for c in range(ncell):
         for s in range(start[c], start[c + 1]):
@@ -33,7 +34,7 @@ def _lists(grid_nc, cs, box, periodic, start, cell, x, y, z, h, radius, use_h):
         if start[c + 1] == start[c]:
             continue
         m, nseg, buffers, segments = gather_segments(c, radius, hcell[c], hcell, use_h, grid_nc, cs, box, periodic,
-                                                     start, cell, x, y, z, h, buffers, segments)
+                                                     start, cellbox, x, y, z, h, buffers, segments)
         bx, by, bz, bidx, idx, r2 = buffers  # (the loops' list buffers: as large as the gather)
         while g0 + m > gidx.size:
             gpos2 = np.empty((2 * gidx.size, 3))
@@ -81,7 +82,7 @@ def test_run_skipping_keeps_every_candidate_in_order(box, use_h):
     h_s = np.ascontiguousarray(h[grid.order])
     radius = 0.08
     lidx, lr2, lstart, gpos, gidx, gstart = _lists(grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start,
-                                                   grid.cell, grid.x, grid.y, grid.z, h_s, radius, use_h)
+                                                   grid.x, grid.y, grid.z, h_s, radius, use_h)
     total = 0
     for i in range(n):  # the full scan of the cell's candidates, with the loops' test
         c = grid.cell[i]
