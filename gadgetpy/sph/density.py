@@ -209,15 +209,27 @@ def _density_block(t_begin, t_end, tcells, crad, nc, cs, box, periodic, start, c
             rneed[i] = need
 
 
-def target_cells(active_sorted, cell_sorted, values_sorted):
+def target_cells(active_sorted, cell_sorted, values_sorted=None):
     """Cells holding active particles (ascending) and the max of ``values`` over their active ones
-    (``cell_sorted``: the grid's cell of each particle in sorted order, nondecreasing)."""
+    (``cell_sorted``: the grid's cell of each particle in sorted order, nondecreasing); without
+    ``values`` only the cells."""
     act = np.flatnonzero(active_sorted)
     if act.size == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     cells = cell_sorted[act]
     first = np.flatnonzero(np.concatenate(([True], cells[1:] != cells[:-1])))  # runs: no sort needed
+    if values_sorted is None:
+        return cells[first].astype(np.int64), None
     return cells[first].astype(np.int64), np.maximum.reduceat(values_sorted[act], first)
+
+
+@njit(cache=True)
+def scatter_active(dst, src, order, active_sorted):
+    """dst[order[s]] = src[s] for the active s: results in sorted order back to the original
+    order, in one pass and without the index temporaries of numpy's fancy indexing."""
+    for s in range(order.size):
+        if active_sorted[s]:
+            dst[order[s]] = src[s]
 
 
 def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, dev, hmin, bias, ids,
@@ -275,11 +287,9 @@ def compute_densities(grid, vel, mass, weight, active, hguess, out, kid, ndes, d
         s_h[again] = res["h"][again]
         s_rc[again] = rneed[again]
         todo = again
-    sel = np.flatnonzero(s_active)
-    dest = order[sel]
     res["reach"] = s_reach
     for k, arr in out.items():
-        arr[dest] = res[k][sel]
+        scatter_active(arr, res[k], order, s_active)
     return rounds
 
 

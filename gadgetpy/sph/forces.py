@@ -161,17 +161,17 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
     order = grid.order
     n = order.size
     s_active = active[order].copy()
-    from gadgetpy.sph.density import target_cells
+    from gadgetpy.sph.density import scatter_active, target_cells
 
-    s_cellr = crad_all[grid.cell]
-    tcells, crad = target_cells(s_active, grid.cell, s_cellr)
+    tcells, _ = target_cells(s_active, grid.cell)
+    crad = crad_all[tcells]  # (every particle of a cell has its cell's reach: the max over its active ones)
     s = {}
     pe = xw is not None
-    if not pe:
-        xw = cpe = np.zeros(n)
     for name, arr in (("mass", mass), ("h", h), ("rho", rho), ("pterm", pterm), ("csnd", csnd), ("avisc", avisc),
-                      ("u", u), ("pres", pres), ("xw", xw), ("cpe", cpe)):
+                      ("u", u), ("pres", pres)) + ((("xw", xw), ("cpe", cpe)) if pe else ()):
         s[name] = np.ascontiguousarray(arr[order])
+    if not pe:
+        s["xw"] = s["cpe"] = np.zeros(n)
     out = [np.zeros(n) for _ in range(6)]
     nngb = np.zeros(n, dtype=np.int64)
     hinv = 1.0 / s["h"]
@@ -183,14 +183,9 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
                s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"],
                float(hubble_a2), float(fac_mu), out[0],
                out[1], out[2], out[3], out[4], out[5], nngb, get_num_threads())
-    acc = np.zeros((n, 3))
-    res = [np.zeros(n) for _ in range(3)]
+    res = [np.zeros(n) for _ in range(6)]
+    for k in range(6):
+        scatter_active(res[k], out[k], order, s_active)
     nres = np.zeros(n, dtype=np.int64)
-    sel = np.flatnonzero(s_active)
-    dest = order[sel]
-    for d in range(3):
-        acc[dest, d] = out[d][sel]
-    for k in range(3):
-        res[k][dest] = out[3 + k][sel]
-    nres[dest] = nngb[sel]
-    return acc, res[0], res[1], res[2], nres
+    nres[order] = nngb  # (zeros where inactive)
+    return np.column_stack(res[:3]), res[3], res[4], res[5], nres
