@@ -227,7 +227,7 @@ def reach_radius(hcell, start, nc, cs, periodic):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wrapped(j, n, length, periodic):
     """Cell index j along an axis of n cells: (index inside the grid, shift of the periodic image
     that brings cell j's particles there, whether j is a cell at all: an open grid has none outside
