@@ -40,11 +40,11 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from gadgetpy.sph.kernels import w_dw
-from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, gather_segments
+from gadgetpy.sph.neighbours import alloc_buffers, alloc_segments, candidates_within, cell_boxes, gather_segments
 
 
 @njit(cache=True, parallel=True)
-def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass, h, hinv_all,
+def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cellbox, x, y, z, vx, vy, vz, mass, h, hinv_all,
                hinv4_all, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2,
                fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb, nthreads):
     # a thin parallel shell over blocks of target cells; the work is in the serial _force_block
@@ -53,12 +53,12 @@ def force_loop(tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z,
     nblocks = min(nt, 16 * nthreads)
     for b in prange(nblocks):
         _force_block(b * nt // nblocks, (b + 1) * nt // nblocks, tcells, crad, hcell, nc, cs, box, periodic, start,
-                     cell, x, y, z, vx, vy, vz, mass, h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active,
+                     cellbox, x, y, z, vx, vy, vz, mass, h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active,
                      kid, cond_alpha, cond_mode, pe, xw, cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb)
 
 
 @njit(cache=True, error_model="numpy")  # as numba compiles a prange body (no ZeroDivisionError checks)
-def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, cell, x, y, z, vx, vy, vz, mass,
+def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, start, cellbox, x, y, z, vx, vy, vz, mass,
                  h, hinv_all, hinv4_all, rho, pterm, csnd, avisc, u, pres, active, kid, cond_alpha, cond_mode, pe, xw,
                  cpe, hubble_a2, fac_mu, ax, ay, az, dvisc, dcond, vsigmax, nngb):
     """The force loop over the target cells tcells[t_begin:t_end] (one thread's block); hinv_all
@@ -68,7 +68,7 @@ def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, sta
     for t in range(t_begin, t_end):
         c = tcells[t]
         m, nseg, buffers, segments = gather_segments(c, crad[t], hcell[c], hcell, True, nc, cs, box, periodic, start,
-                                                     cell, x, y, z, h, buffers, segments)
+                                                     cellbox, x, y, z, h, buffers, segments)
         bx, by, bz, bidx, nb, r2buf = buffers
         for i in range(start[c], start[c + 1]):
             if not active[i]:
@@ -161,35 +161,31 @@ def compute_forces(grid, hcell, crad_all, vel, mass, h, rho, pterm, csnd, avisc,
     order = grid.order
     n = order.size
     s_active = active[order].copy()
-    from gadgetpy.sph.density import target_cells
+    from gadgetpy.sph.density import scatter_active, target_cells
 
-    s_cellr = crad_all[grid.cell]
-    tcells, crad = target_cells(s_active, grid.cell, s_cellr)
+    tcells, _ = target_cells(s_active, grid.cell)
+    crad = crad_all[tcells]  # (every particle of a cell has its cell's reach: the max over its active ones)
     s = {}
     pe = xw is not None
-    if not pe:
-        xw = cpe = np.zeros(n)
     for name, arr in (("mass", mass), ("h", h), ("rho", rho), ("pterm", pterm), ("csnd", csnd), ("avisc", avisc),
-                      ("u", u), ("pres", pres), ("xw", xw), ("cpe", cpe)):
+                      ("u", u), ("pres", pres)) + ((("xw", xw), ("cpe", cpe)) if pe else ()):
         s[name] = np.ascontiguousarray(arr[order])
+    if not pe:
+        s["xw"] = s["cpe"] = np.zeros(n)
     out = [np.zeros(n) for _ in range(6)]
     nngb = np.zeros(n, dtype=np.int64)
     hinv = 1.0 / s["h"]
     hinv4 = hinv * hinv * hinv * hinv  # (the loop's old per-pair 1 / h_j and product, to the bit)
-    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.cell, grid.x,
+    cellbox = cell_boxes(grid.cell_start, grid.x, grid.y, grid.z, s["h"], True)
+    force_loop(tcells, crad, hcell, grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, cellbox, grid.x,
                grid.y, grid.z, np.ascontiguousarray(vel[order, 0]), np.ascontiguousarray(vel[order, 1]),
                np.ascontiguousarray(vel[order, 2]), s["mass"], s["h"], hinv, hinv4, s["rho"], s["pterm"], s["csnd"], s["avisc"],
                s["u"], s["pres"], s_active, kid, float(cond_alpha), int(cond_mode), pe, s["xw"], s["cpe"],
                float(hubble_a2), float(fac_mu), out[0],
                out[1], out[2], out[3], out[4], out[5], nngb, get_num_threads())
-    acc = np.zeros((n, 3))
-    res = [np.zeros(n) for _ in range(3)]
+    res = [np.zeros(n) for _ in range(6)]
+    for k in range(6):
+        scatter_active(res[k], out[k], order, s_active)
     nres = np.zeros(n, dtype=np.int64)
-    sel = np.flatnonzero(s_active)
-    dest = order[sel]
-    for d in range(3):
-        acc[dest, d] = out[d][sel]
-    for k in range(3):
-        res[k][dest] = out[3 + k][sel]
-    nres[dest] = nngb[sel]
-    return acc, res[0], res[1], res[2], nres
+    nres[order] = nngb  # (zeros where inactive)
+    return np.column_stack(res[:3]), res[3], res[4], res[5], nres
