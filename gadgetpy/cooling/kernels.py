@@ -27,6 +27,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+# (numba's cache keys on this file's time stamp only: a change of these two (sph/thermal.py) needs a
+# change here too, or a cache of the old kernels is loaded; last: the A / 2 floor for lag > 0 only)
 from gadgetpy.sph.thermal import entropy_for_u, entropy_state
 from gadgetpy.units import BOLTZMANN, PROTONMASS
 

@@ -30,7 +30,15 @@ with v_sig,u = sqrt(|P_i - P_j| / rho_ij) (Price 2008), or, when self-gravity is
 v_sig,u = |v_ij . x_ij| / r_ij (Wadsley, Veeravalli & Couchman 2008; Price et al. 2018), which
 vanishes in a static hydrostatic atmosphere where the pressure form would mix it.
 
-The signal velocity for the Courant step is max_j (c_i + c_j - 3 min(w_ij, 0)) as in GADGET-2.
+The signal velocity for the Courant step is max_j (c_i + c_j - 3 min(w_ij, 0)) as in GADGET-2, with
+conduction on max_j (c_i + c_j - 3 min(w_ij, 0) + alpha_c v_sig,u): the pair exchange is
+antisymmetric, so it conserves energy only when both members kick it over the same interval; a
+cold particle next to a hot one otherwise sits on a step twice the hot one's (c_c + c_h against
+the hot pairs' 2 c_h) and applies its rate of the step's start throughout while the hot partner's u
+falls (Sedov, ArtCondConst 1, 16^3: +4.7% of the energy; with this speed the partners share the
+step and the drift is +0.04%, tests/sph/test_conduction.py). The speed is symmetric in the pair;
+it does not force equal steps in general (the two criteria differ by up to 2 / (1 + sqrt((gamma -
+1) / gamma)) = 1.13 for gamma 5/3 in a hot-cold pair, so the power-of-two bins can still split them).
 Every pair term is computed by particle i from its own neighbour list; the pair formula is
 antisymmetric, so momentum is conserved to round-off without a symmetric pair loop.
 """
@@ -139,6 +147,7 @@ def _force_block(t_begin, t_end, tcells, crad, hcell, nc, cs, box, periodic, sta
                     else:
                         vsu = abs(vdotr) * rinv * fac_mu
                     scond += mj * cond_alpha * vsu * (ui - u[j]) / rhoij * dwbar
+                    vmax = max(vmax, vsig + cond_alpha * vsu)
             ax[i] = sx
             ay[i] = sy
             az[i] = sz

@@ -70,6 +70,19 @@ PE_INIT_ITERATIONS = 5
 FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 
+def predicted_entropy(entropy, dadt, lag):
+    """A predicted at the current time, A + dA/dt lag. A forward prediction (lag > 0: past the
+    middle of the step, where A was last kicked) is kept above A / 2, GADGET's floor against a
+    decrease overshooting to a negative pressure. A backward one (lag < 0: just after the first
+    half kick, the prediction back to the step's start) is not: it lies between the A of the
+    step's start and the kicked A, both positive, and the floor there would replace the start's A
+    by half the kicked one, i.e. raise the energy and pressure of a particle whose A grows more
+    than twofold in half a step (a cold particle next to a hot one with conduction: Sedov with
+    ArtCondConst 1 started at 1.12 E)."""
+    a = entropy + dadt * lag
+    return np.where(lag > 0.0, np.maximum(a, 0.5 * entropy), a)
+
+
 def choose_kernel(params):
     """Kernel id from SPHKernel or the GADGET-4 Config flags (at most one may be on)."""
     name = params["SPHKernel"]
@@ -374,7 +387,7 @@ class SPHModule(Module):
         p = sim.particles
         if self.isothermal:
             return
-        a = np.maximum(p.entropy[idx] + p.dAdt[idx] * self.lag[idx], 0.5 * p.entropy[idx])
+        a = predicted_entropy(p.entropy[idx], p.dAdt[idx], self.lag[idx])
         rho = self.y[idx] / a ** (1.0 / self.gamma) if self.pressure_entropy else p.rho[idx]
         if self.comoving:
             rho = rho * self._a3inv(sim.time.a if a_now is None else a_now)
@@ -534,8 +547,7 @@ class SPHModule(Module):
 
     def _predicted_entropy(self, sim):
         p = sim.particles
-        a = p.entropy + p.dAdt * self.lag
-        return np.maximum(a, 0.5 * p.entropy)
+        return predicted_entropy(p.entropy, p.dAdt, self.lag)
 
     # ------------------------------------------------------------------------ time integration
     def kick(self, sim, active, interval):

@@ -46,6 +46,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from gadgetpy.sph.module import predicted_entropy
+
 
 class KernelFields(NamedTuple):
     """What a kernel needs to read and set the energies of gas particles idx (kernel_fields):
@@ -62,10 +64,13 @@ class KernelFields(NamedTuple):
 
 @njit(cache=True, error_model="numpy")
 def _predicted(A, dAdt, lag):
-    """A + dA/dt lag, at least A / 2 (as np.maximum: nan propagates)."""
+    """A + dA/dt lag, at least A / 2 when lag > 0 (sph.module.predicted_entropy, one particle; as
+    np.maximum: nan propagates)."""
     a = A + dAdt * lag
-    h = 0.5 * A
-    return a if (a >= h or a != a) else h
+    if lag > 0.0:
+        h = 0.5 * A
+        return a if (a >= h or a != a) else h
+    return a
 
 
 @njit(cache=True, error_model="numpy")
@@ -95,7 +100,7 @@ class Thermal:
 
     def _predicted_a(self, idx):
         p = self.sim.particles
-        return np.maximum(p.entropy[idx] + p.dAdt[idx] * self.sph.lag[idx], 0.5 * p.entropy[idx])
+        return predicted_entropy(p.entropy[idx], p.dAdt[idx], self.sph.lag[idx])
 
     def density(self, idx):
         p, sph = self.sim.particles, self.sph

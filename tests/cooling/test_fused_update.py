@@ -73,7 +73,9 @@ def test_fused_kernel_gives_the_bits_of_the_array_path(tmp_path, monkeypatch, th
     assert np.array_equal(p.cool_ne[others], start["cool_ne"][others])
     # the varied inputs reached the branches: cooling off, the split (u_0 = u - dt du/dt <= 0), clipped
     # metallicity
-    a_pred = np.maximum(start["entropy"] + start["dAdt"] * start["lag"], 0.5 * start["entropy"])[gas]
+    from gadgetpy.sph.module import predicted_entropy
+
+    a_pred = predicted_entropy(start["entropy"], start["dAdt"], start["lag"])[gas]
     rg = start["rho"][gas] ** g1
     u_start = a_pred * rg / g1 - start["dAdt"][gas] * rg / g1 * dt
     assert (u_start <= 0).sum() >= 3 and (u_start > 0).sum() >= 30

@@ -72,7 +72,9 @@ def brute_forces(pos, vel, mass, h, rho, pterm, csnd, avisc, u, pres, kid, box, 
     else:
         vsu = np.abs(vdotr) / rs
     dcond = np.where(near, mass[None, :] * cond_alpha * vsu * (u[:, None] - u[None, :]) / rhoij * dwbar, 0.0).sum(1)
-    vmax = np.maximum(np.where(near, vsig, 0.0).max(1), csnd)
+    # with conduction on, the pair's Courant speed includes alpha_c v_sig,u (forces.py)
+    vcour = vsig + cond_alpha * vsu if cond_alpha > 0 else vsig
+    vmax = np.maximum(np.where(near, vcour, 0.0).max(1), csnd)
     return acc, dvisc, dcond, vmax
 
 
