@@ -11,11 +11,11 @@ The must-show of issue 13: n_H = 1 cm^-3 primordial gas from 1e6 K to 3e4 K, to 
 import argparse
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from gadgetpy.cooling import (CoolingTables, cool_gas, cooling_time, cooling_timestep, equilibrium_abundances,
                               gas_state)
 from gadgetpy.units import PROTONMASS, SEC_PER_MEGAYEAR, Units
+from gadgetpy.validate.metrics import cooling_reference_time
 
 UNITS = Units(3.085678e21, 1.989e43, 1e5)  # kpc, 1e10 Msun, km/s
 
@@ -42,31 +42,6 @@ def module_time(nH, T0, T_end, z, Z, uvb, steps_per_tcool, tables, max_steps=200
     return np.nan, max_steps
 
 
-def reference_time(nH, T0, T_end, z, Z, uvb, exact_tables):
-    """Time [s] from solve_ivp (Radau, rtol 1e-10) on du/dt = Lambda_net(u) / rho in cgs, stopped by an
-    event at u(T_end) (the equilibrium specific energy at T_end)."""
-    rho = nH * PROTONMASS / exact_tables.X
-    u0 = equilibrium_abundances(T0, nH, z, exact_tables, metallicity=Z, uvb=uvb)["u"][0]
-    u_end = equilibrium_abundances(T_end, nH, z, exact_tables, metallicity=Z, uvb=uvb)["u"][0]
-    unit_cgs = Units(1.0, 1.0, 1.0)
-    ne = [1.0]
-
-    def rhs(t, y):
-        s = gas_state(np.array([y[0]]), rho, z, Z, exact_tables, unit_cgs, ne_guess=ne[0], uvb=uvb)
-        ne[0] = s["ne"][0]
-        return [s["du_dt"][0]]
-
-    def hit(t, y):
-        return y[0] - u_end
-
-    hit.terminal = True
-    hit.direction = -1
-    tc = cooling_time(np.array([u0]), rho, z, Z, exact_tables, unit_cgs, uvb=uvb)[0]
-    sol = solve_ivp(rhs, (0.0, 1e4 * tc), [u0], method="Radau", rtol=1e-10, atol=1e-12 * u_end, events=hit,
-                    first_step=1e-6 * tc)
-    return sol.t_events[0][0] if len(sol.t_events[0]) else np.nan
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps-per-tcool", type=float, nargs="+", default=[5.0, 20.0, 100.0])
@@ -87,7 +62,7 @@ def main():
                                                                        for n in a.steps_per_tcool)
           + " ".join(f"{'f=' + format(f, 'g'):>28}" for f in a.adaptive))
     for nH, T0, T_end in grid:
-        tr = reference_time(nH, T0, T_end, a.z, Z, a.uvb, exact)
+        tr = cooling_reference_time(nH, T0, T_end, a.z, Z, a.uvb, exact)
         cols = []
         for n in a.steps_per_tcool:
             tm, k = module_time(nH, T0, T_end, a.z, Z, a.uvb, n, tables)

@@ -38,10 +38,15 @@ def add_arguments(parser):
     parser.add_argument("--resolutions", type=lambda s: [int(x) for x in s.split(",")], default=None,
                         help="comma-separated resolutions instead of the scene's (e.g. 8,12)")
     parser.add_argument("--keep", action="store_true", help="keep the runs' output folders in OUT/runs")
+    parser.add_argument("--doc", default=None, metavar="FILE",
+                        help="also put each scene's section (heading level 4, plots linked relative to FILE) into "
+                             "the markdown FILE between the scene's markers '<!-- gadgetpy validate: SCENE begin/end "
+                             "-->', appended when it has none; the other scenes' sections are kept "
+                             "(e.g. docs/validation.md)")
 
 
 def validate(names=(), quick=False, out="validation", regenerate=False, resolutions=None, keep=False,
-             references=None, root=None, log=sys.stderr):
+             references=None, root=None, log=sys.stderr, doc=None):
     from gadgetpy.validate import report, runner
     from gadgetpy.validate.scenes import QUICK, SCENES
 
@@ -49,6 +54,8 @@ def validate(names=(), quick=False, out="validation", regenerate=False, resoluti
     unknown = [n for n in names if n not in SCENES]
     if unknown:
         raise UserError(f"validate: unknown scene {', '.join(unknown)} (scenes: {', '.join(SCENES)})")
+    if doc and not os.path.exists(doc):
+        raise UserError(f"validate: --doc {doc}: no such file")
     root = root or repository_root()
     os.makedirs(out, exist_ok=True)
     refs_path = references or references_path(root)
@@ -79,6 +86,12 @@ def validate(names=(), quick=False, out="validation", regenerate=False, resoluti
         with AtomicFiles([path]) as (tmp,):
             with open(tmp, "w") as f:
                 f.write(text)
+        if doc:
+            image_dir = os.path.relpath(os.path.abspath(out), os.path.dirname(os.path.abspath(doc)))
+            report.update_doc(doc, {name: report.scene_section(name, scene, [r for r in results if r.scene == name],
+                                                               refs, level=4, image_dir=image_dir)
+                                    for name, scene in scenes.items()})
+            print(f"gadgetpy validate: the sections of {', '.join(scenes)} written into {doc}", file=log)
         if regenerate:
             report.write_references(results, refs_path)
             print(f"gadgetpy validate: stored figures rewritten in {refs_path}", file=log)
@@ -92,5 +105,5 @@ def validate(names=(), quick=False, out="validation", regenerate=False, resoluti
 
 
 def main(args):
-    results = validate(args.scenes, args.quick, args.out, args.regenerate, args.resolutions, args.keep)
+    results = validate(args.scenes, args.quick, args.out, args.regenerate, args.resolutions, args.keep, doc=args.doc)
     return 0 if all(r.passed for r in results) else 1

@@ -3,6 +3,7 @@ scene checks in scripts/ (scripts/sph_metrics.py, plummer_check.py, zeldovich_ch
 noh_check.py, gresho_check.py, square_check.py, kh_check.py and evrard_check.py import these
 functions)."""
 import math
+import os
 
 import h5py
 import numpy as np
@@ -221,3 +222,210 @@ def evrard_errors(snapshot, nshell=4000):
                               reference_profiles(t, nshell=nshell))
     err["L1_v_null"] = float(np.mean(np.abs(tab[:, 6])))
     return t, err, tab
+
+
+# ---------------------------------------------------------------- black-hole boxes (issue 15)
+def bh_details(out):
+    """The black-hole details log of a run (OutputDir/blackhole_details.txt) as {column: array}, None
+    when there is none or it is empty."""
+    path = os.path.join(out, "blackhole_details.txt")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        names = f.readline()[2:].split()
+        rows = [line.split() for line in f if not line.startswith("#")]
+    if not rows:
+        return None
+    cols = list(zip(*rows))
+    return {n: (np.array(c, dtype=np.uint64) if n in ("ID", "step", "ngb") else np.array(c, dtype=float))
+            for n, c in zip(names, cols)}
+
+
+def run_parameters(out):
+    """The parameters a run used (OutputDir/used_parameters.yml)."""
+    import yaml
+
+    with open(os.path.join(out, "used_parameters.yml")) as f:
+        return yaml.safe_load(f)
+
+
+def bh_masses(path):
+    """(gas masses, gas internal energies, black-hole masses, BH_Mass) of one snapshot."""
+    with h5py.File(path, "r") as f:
+        table = f["Header"].attrs["MassTable"]
+
+        def m(t):
+            g = f[f"PartType{t}"] if f"PartType{t}" in f else None
+            if g is None:
+                return np.zeros(0)
+            return g["Masses"][...] if "Masses" in g else np.full(len(g["ParticleIDs"]), table[t])
+        return m(0), f["PartType0/InternalEnergy"][...], m(5), f["PartType5/BH_Mass"][...]
+
+
+def _code_gravity(par):
+    from gadgetpy.units import GRAVITY
+
+    lu, mu, vu = par["UnitLength_in_cm"], par["UnitMass_in_g"], par["UnitVelocity_in_cm_per_s"]
+    return GRAVITY * mu * (lu / vu) ** 2 / lu**3
+
+
+def bondi_checks(out):
+    """The Bondi box (params/bh_bondi.yml: a black hole at rest in a uniform, static gas), written out
+    independently of the module (Springel, Di Matteo & Hernquist 2005, eq. 1). Returns (metrics,
+    checks [(quantity, reference, value, error, tolerance, why)]):
+    - the first step's rate against 4 pi alpha G^2 M^2 rho / c_s^3 with the medium's rho and c_s (the
+      initial snapshot's mean density and u): 1% (issue 15; the black hole's kernel estimate of a
+      lattice's density is what differs);
+    - every step's Bondi rate against the formula on the logged rho, c_s, v and the BH_Mass at the
+      step's start: 1e-10 (round-off);
+    - the dynamical mass gained against the gas mass swallowed: 1e-12 of the gas mass (round-off);
+    - BH_Mass - dynamical mass at the end: 3 gas-particle masses (swallowing draws whole particles
+      with an expected mass equal to the deficit at every step: a fluctuation of about one)."""
+    import glob
+
+    d = bh_details(out)
+    snaps = sorted(glob.glob(os.path.join(out, "snapshot_*.hdf5")))
+    if d is None or len(snaps) < 2:
+        raise ValueError(f"no black-hole details or fewer than two snapshots in {out}")
+    par = run_parameters(out)
+    G = _code_gravity(par)
+    alpha, eps_r, gamma = par["BlackHoleAccretionFactor"], par["BlackHoleRadiativeEfficiency"], par["GAMMA"]
+    box = par["BoxSize"]
+    m_gas0, u0, m_bh0, bhm0 = bh_masses(snaps[0])
+    m_gas1, _, m_bh1, bhm1 = bh_masses(snaps[-1])
+    rho = math.fsum(m_gas0) / box**3
+    c_s = math.sqrt(gamma * (gamma - 1.0) * float(np.mean(u0)))
+    m_before = d["BH_Mass"] - (1.0 - eps_r) * d["Mdot"] * d["dt"]
+
+    def bondi(m, r, c, v):
+        return 4.0 * math.pi * alpha * G**2 * m**2 * r / (c**2 + v**2) ** 1.5
+
+    first = bondi(m_before[0], rho, c_s, 0.0)
+    logged = np.array([bondi(*x) for x in zip(m_before, d["rho"], d["c_s"], d["v_rel"])])
+    formula_err = float(np.max(np.abs(d["Mdot_Bondi"] / logged - 1.0)))
+    swallowed = math.fsum(m_gas0) - math.fsum(m_gas1)
+    gained = math.fsum(m_bh1) - math.fsum(m_bh0)
+    excess = float(bhm1.sum() - m_bh1.sum()) / float(np.mean(m_gas0))
+    m = {"Mdot_first_err": float(d["Mdot"][0] / first - 1), "Mdot_Bondi_formula_err": formula_err,
+         "mass_gained_err": (gained - swallowed) / math.fsum(m_gas0), "BH_Mass_excess_particles": excess,
+         "rho_bh_over_medium": float(np.mean(d["rho"]) / rho), "swallowed_particles": float(len(m_gas0) - len(m_gas1))}
+    checks = [
+        ("first-step Mdot", "4 pi alpha G^2 M^2 rho / c_s^3 (medium)", float(d["Mdot"][0]), m["Mdot_first_err"], 0.01,
+         "1% (issue 15: the black hole's kernel estimate of the lattice's density is what differs)"),
+        ("every step's Mdot_Bondi", "formula with the logged rho, c_s, v", float(len(logged)), formula_err, 1e-10,
+         "round-off"),
+        ("dynamical mass gained", "gas mass swallowed", gained, m["mass_gained_err"], 1e-12, "round-off"),
+        ("BH_Mass - dynamical mass (end)", "0, in gas-particle masses", float(bhm1.sum() - m_bh1.sum()), excess, 3.0,
+         "3 particle masses: swallowing draws whole particles with the expected mass of the deficit"),
+    ]
+    return m, checks
+
+
+def salpeter_time(par):
+    """The e-folding time of Eddington-limited growth in code time, t_S = eps_r sigma_T c / (4 pi G m_p
+    f_Edd (1 - eps_r)) (GADGET-3's convention: Mdot = f_Edd 4 pi G M m_p / (eps_r sigma_T c), BH_Mass
+    grows by (1 - eps_r) Mdot dt), and the Eddington rate per unit mass (code time)."""
+    from gadgetpy.units import CLIGHT, GRAVITY, PROTONMASS, THOMPSON
+
+    t_unit = par["UnitLength_in_cm"] / par["UnitVelocity_in_cm_per_s"]
+    eps_r, f_edd = par["BlackHoleRadiativeEfficiency"], par["BlackHoleEddingtonFactor"]
+    edd_per_mass = 4 * math.pi * GRAVITY * PROTONMASS / (eps_r * THOMPSON * CLIGHT) * t_unit
+    return 1.0 / ((1.0 - eps_r) * f_edd * edd_per_mass), f_edd * edd_per_mass
+
+
+def eddington_checks(out):
+    """The Eddington box (params/bh_eddington.yml). Returns (metrics, checks):
+    - every step's rate against f_Edd Mdot_Edd of the BH_Mass at the step's start: 1e-10 (round-off),
+      and the cap binding (the Bondi rate above it on every step);
+    - the final BH_Mass against the product of the per-step factors 1 + dt_k / t_S: 1e-10;
+    - the measured e-folding time ln(M_end / M_0) / (t_end - t_0) against t_S: t_S / t_measured - 1 is
+      the steps' mean of ln(1 + x) / x - 1 (x = dt / t_S), in [-x / 2, 0]: tolerance x / 2 at the
+      largest step, plus 1e-9."""
+    d = bh_details(out)
+    if d is None or len(d["Mdot"]) < 2:
+        raise ValueError(f"no black-hole details in {out}")
+    par = run_parameters(out)
+    eps_r = par["BlackHoleRadiativeEfficiency"]
+    t_s, cap_per_mass = salpeter_time(par)
+    m_before = d["BH_Mass"] - (1.0 - eps_r) * d["Mdot"] * d["dt"]
+    rate_err = float(np.max(np.abs(d["Mdot"] / (cap_per_mass * m_before) - 1.0)))
+    m0, m1 = m_before[0], d["BH_Mass"][-1]
+    product = m0 * math.prod(1.0 + d["dt"] / t_s)
+    t0, t1 = d["time"][0] - d["dt"][0], d["time"][-1]
+    efold = (t1 - t0) / math.log(m1 / m0)
+    x = float(np.max(d["dt"])) / t_s
+    ratio = float(np.min(d["Mdot_Bondi"] / d["Mdot_Eddington"]))
+    m = {"rate_err": rate_err, "bondi_over_eddington_min": ratio, "product_err": float(m1 / product - 1.0),
+         "efold_err": float(t_s / efold - 1.0), "efolds": float(math.log(m1 / m0)), "t_salpeter": t_s,
+         "dt_max_over_tS": x}
+    checks = [
+        ("Mdot / (f_Edd Mdot_Edd)", "1 on every step (the cap binds)", float(len(d["Mdot"])), rate_err, 1e-10,
+         "round-off"),
+        ("Bondi / Eddington (smallest)", "> 1: the cap must bind", ratio, 0.0 if ratio > 1 else 1.0, 0.0,
+         "the scene's premise (cold dense gas)"),
+        ("BH_Mass at the end", "M_0 prod_k (1 + dt_k / t_S)", float(m1), m["product_err"], 1e-10, "round-off"),
+        ("e-folding time", "t_S = eps_r sigma_T c / (4 pi G m_p (1 - eps_r))", efold, m["efold_err"], 0.5 * x + 1e-9,
+         "the discrete growth's bias: mean of ln(1 + x) / x - 1 over the steps lies in [-x / 2, 0], x = dt / t_S"),
+    ]
+    return m, checks
+
+
+# ---------------------------------------------------------------- cooling box (issue 13)
+def cooling_reference_time(nH, T0, T_end, z, Z, uvb, exact_tables):
+    """Time [s] for a one-zone gas at n_H to cool from T0 to T_end: solve_ivp (Radau, rtol 1e-10) on
+    du/dt = Lambda_net(u) / rho in cgs with the exact KWH96 formulas (``CoolingTables(exact_rates=
+    True)``), stopped by an event at u(T_end) (the equilibrium specific energy at T_end)."""
+    from scipy.integrate import solve_ivp
+
+    from gadgetpy.cooling import cooling_time, equilibrium_abundances, gas_state
+    from gadgetpy.units import PROTONMASS, Units
+
+    rho = nH * PROTONMASS / exact_tables.X
+    u0 = equilibrium_abundances(T0, nH, z, exact_tables, metallicity=Z, uvb=uvb)["u"][0]
+    u_end = equilibrium_abundances(T_end, nH, z, exact_tables, metallicity=Z, uvb=uvb)["u"][0]
+    unit_cgs = Units(1.0, 1.0, 1.0)
+    ne = [1.0]
+
+    def rhs(t, y):
+        s = gas_state(np.array([y[0]]), rho, z, Z, exact_tables, unit_cgs, ne_guess=ne[0], uvb=uvb)
+        ne[0] = s["ne"][0]
+        return [s["du_dt"][0]]
+
+    def hit(t, y):
+        return y[0] - u_end
+
+    hit.terminal = True
+    hit.direction = -1
+    tc = cooling_time(np.array([u0]), rho, z, Z, exact_tables, unit_cgs, uvb=uvb)[0]
+    sol = solve_ivp(rhs, (0.0, 1e4 * tc), [u0], method="Radau", rtol=1e-10, atol=1e-12 * u_end, events=hit,
+                    first_step=1e-6 * tc)
+    return sol.t_events[0][0] if len(sol.t_events[0]) else np.nan
+
+
+COOLING_BOX_NH, COOLING_BOX_T0, COOLING_BOX_TEND = 1.0, 1e6, 3e4  # params/cooling_box.yml
+
+
+def cooling_box_errors(out):
+    """The cooling box's time to cool from 1e6 K to 3e4 K, read off the run's energy log (the
+    thermal energy per unit mass at every step, linear in log u between steps), against
+    cooling_reference_time. Returns (metrics, (t [code], u [code]), u_end [code])."""
+    from gadgetpy.cooling import CoolingTables, equilibrium_abundances
+    from gadgetpy.units import PROTONMASS, Units
+
+    par = run_parameters(out)
+    units = Units(par["UnitLength_in_cm"], par["UnitMass_in_g"], par["UnitVelocity_in_cm_per_s"])
+    tables = CoolingTables(treecool_file=None)
+    t_ref = cooling_reference_time(COOLING_BOX_NH, COOLING_BOX_T0, COOLING_BOX_TEND, 0.0, 0.0, False,
+                                   CoolingTables(treecool_file=None, exact_rates=True)) / units.time
+    rho = COOLING_BOX_NH * PROTONMASS / tables.X / units.density
+    with open(os.path.join(out, "energy.txt")) as f:
+        columns = f.readline().split("columns:")[1].split()
+    log = np.loadtxt(os.path.join(out, "energy.txt"), ndmin=2)
+    t, u = log[:, 0], log[:, columns.index("thermal")] / (rho * float(par["BoxSize"]) ** 3)
+    u_end = equilibrium_abundances(COOLING_BOX_TEND, COOLING_BOX_NH, 0.0, tables, uvb=False)["u"][0] / \
+        units.specific_energy
+    k = int(np.argmax(u < u_end))
+    t_cross = np.nan if k == 0 else t[k - 1] + (t[k] - t[k - 1]) * np.log(u[k - 1] / u_end) / np.log(u[k - 1] / u[k])
+    m = {"t_cool_err": float(t_cross / t_ref - 1), "t_cool_myr": float(t_cross * units.time / 3.15576e13),
+         "t_ref_myr": float(t_ref * units.time / 3.15576e13), "t_ref": float(t_ref)}
+    return m, (t, u), u_end

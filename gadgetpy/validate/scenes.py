@@ -350,6 +350,95 @@ def _evrard_plot(outdir, n, ax):
     ax.set_ylabel("median density at t = 0.8")
 
 
+# ---------------------------------------------------------------- sub-grid boxes: black holes, cooling
+def _generator_with_n(yml, n):
+    """The scene file's InitCondGenerator with --n n (the uniform boxes: the same medium, n^3 particles)."""
+    import re
+
+    import yaml
+
+    with open(os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                           "params", yml)) as f:
+        command = yaml.safe_load(f)["InitCondGenerator"]
+    return re.sub(r"--n \d+", f"--n {n}", command)
+
+
+def _bondi_overrides(n, quick):
+    return {"InitCondGenerator": _generator_with_n("bh_bondi.yml", n)}
+
+
+def _bondi_evaluate(outdir, n):
+    return metrics.bondi_checks(outdir)
+
+
+def _bh_plot(outdir, n, ax, key, reference):
+    d = metrics.bh_details(outdir)
+    ax.plot(d["time"], d[key], ".-", ms=2, lw=0.8, label=f"n = {n}")
+    if len(ax.lines) == 1:
+        t, ref = reference(d)
+        ax.plot(t, ref, "k--", lw=1, label="analytic")
+    ax.set_xlabel("t (code units)")
+
+
+def _bondi_plot(outdir, n, ax):
+    par = metrics.run_parameters(outdir)
+    G, alpha, gamma = metrics._code_gravity(par), par["BlackHoleAccretionFactor"], par["GAMMA"]
+    m_gas0, u0, _, _ = metrics.bh_masses(snapshots(outdir)[0])
+    rho, c_s = m_gas0.sum() / par["BoxSize"] ** 3, math.sqrt(gamma * (gamma - 1) * float(np.mean(u0)))
+
+    def reference(d):
+        m = d["BH_Mass"] - (1.0 - par["BlackHoleRadiativeEfficiency"]) * d["Mdot"] * d["dt"]
+        return d["time"], 4 * math.pi * alpha * G**2 * m**2 * rho / c_s**3
+
+    _bh_plot(outdir, n, ax, "Mdot", reference)
+    ax.set_ylabel("Mdot (dashed: Bondi, medium rho)")
+
+
+def _eddington_overrides(n, quick):
+    # quick: to t = 0.05 (one e-fold, 100 steps) instead of the scene file's 0.15; the checks are the same
+    keys = {"InitCondGenerator": _generator_with_n("bh_eddington.yml", n)}
+    return dict(keys, TimeMax=0.05, TimeBetSnapshot=0.05) if quick else keys
+
+
+def _eddington_evaluate(outdir, n):
+    return metrics.eddington_checks(outdir)
+
+
+def _eddington_plot(outdir, n, ax):
+    t_s, _ = metrics.salpeter_time(metrics.run_parameters(outdir))
+
+    def reference(d):
+        m0 = d["BH_Mass"][0] - (1.0 - metrics.run_parameters(outdir)["BlackHoleRadiativeEfficiency"]) * \
+            d["Mdot"][0] * d["dt"][0]
+        t0 = d["time"][0] - d["dt"][0]
+        return d["time"], m0 * np.exp((d["time"] - t0) / t_s)
+
+    _bh_plot(outdir, n, ax, "BH_Mass", reference)
+    ax.set_yscale("log")
+    ax.set_ylabel("BH_Mass (line: e-folding on the Salpeter time)")
+
+
+def _cooling_overrides(n, quick):
+    return {"InitCondGenerator": _generator_with_n("cooling_box.yml", n)}
+
+
+def _cooling_evaluate(outdir, n):
+    m, _, _ = metrics.cooling_box_errors(outdir)
+    return m, [("time to cool 1e6 K -> 3e4 K", "one-zone solve_ivp (Radau, rtol 1e-10) of the same rates (KWH96)",
+                m["t_cool_myr"], m["t_cool_err"], 0.03,
+                "issue 13's 3%: the implicit update with steps of t_cool(1e6 K) / 100 is first order, 1.8% short "
+                "in the one-zone test (tests/cooling/test_cooling_box.py), the reference converged to ~1e-9")]
+
+
+def _cooling_plot(outdir, n, ax):
+    m, (t, u), u_end = metrics.cooling_box_errors(outdir)
+    ax.semilogy(t, u, "-", lw=1, label=f"n = {n}")
+    if len(ax.lines) == 1:
+        ax.axhline(u_end, color="0.6", lw=0.8)
+        ax.axvline(m["t_ref"], color="k", lw=1, label="reference time to 3e4 K")
+    ax.set_xlabel("t (code units; vertical line: the reference's time to 3e4 K)")
+    ax.set_ylabel("u per unit mass (horizontal: u at 3e4 K)")
+
 
 SCENES = {s.name: s for s in [
     Scene("sod", "sod.yml", (8, 12), (12, 24), "n (left lattice 2n x n x n)", _sod_overrides, _sod_evaluate, _sod_plot,
@@ -403,5 +492,23 @@ SCENES = {s.name: s for s in [
           reported=(("L1 ln rho", "L1_lnrho", "1D reference"), ("L1 ln A", "L1_lnA", "1D reference"),
                     ("shock radius - reference's", "r_shock_err", "1D reference, r = 0.137"))),
 ]}
+
+SCENES.update({s.name: s for s in [
+    Scene("bh_bondi", "bh_bondi.yml", (8,), (8, 16), "gas particles per side (1 kpc box)", _bondi_overrides,
+          _bondi_evaluate, _bondi_plot, "Mdot_first_err",
+          "Bondi accretion: a black hole of 1e6 Msun at rest in uniform static gas (n_H = 1 cm^-3, c_s = 10 km/s, "
+          "no gravity, no feedback), t = 0.02: the accretion rate against 4 pi G^2 M^2 rho / c_s^3 of the medium, "
+          "and the mass bookkeeping of swallowing", lattice=False),
+    Scene("bh_eddington", "bh_eddington.yml", (8,), (8, 12), "gas particles per side (1 kpc box)",
+          _eddington_overrides, _eddington_evaluate, _eddington_plot, "efold_err",
+          "Eddington-limited growth: a black hole of 1e7 Msun in cold dense gas (n_H = 100 cm^-3), t = 0.15: the "
+          "capped rate and the e-folding of BH_Mass against the Salpeter time t_S = eps_r sigma_T c / "
+          "(4 pi G m_p (1 - eps_r)) = 0.0512", lattice=False),
+    Scene("cooling_box", "cooling_box.yml", (6,), (6, 16), "particles per side (1 kpc box)", _cooling_overrides,
+          _cooling_evaluate, _cooling_plot, "t_cool_err",
+          "Cooling box: primordial gas at n_H = 1 cm^-3 from 1e6 K (no UV background, no gravity), steps of "
+          "t_cool / 100: the time to cool to 3e4 K from the energy log against an independent one-zone "
+          "integration of the same rates", lattice=False),
+]})
 
 QUICK = ("sod", "sedov", "plummer", "zeldovich")

@@ -56,3 +56,43 @@ def test_validate_gresho_noh_square_quick(tmp_path):
     stored = json.load(open(refs))
     for r in results:
         assert set(r.metrics) == set(stored[r.scene][str(r.n)])
+
+
+def test_update_doc_replaces_only_the_named_sections(tmp_path):
+    """--doc: a scene's section goes between its markers (replacing the old one), a scene without
+    markers is appended with them, and the rest of the file, other scenes' sections included, is
+    kept byte for byte."""
+    from gadgetpy.validate import report
+
+    doc = tmp_path / "v.md"
+    head = "# title\n\ntext before\n\n"
+    other = report.BEGIN.format("sod") + "\nold sod\n" + report.END.format("sod")
+    mine = report.BEGIN.format("bh_bondi") + "\nold bondi\n" + report.END.format("bh_bondi")
+    doc.write_text(head + other + "\n\n" + mine + "\n\ntext after\n")
+    report.update_doc(str(doc), {"bh_bondi": ["#### bh_bondi", "", "new bondi"], "cooling_box": ["#### cooling_box"]})
+    text = doc.read_text()
+    assert text.startswith(head + other + "\n\n")
+    assert "old bondi" not in text and "#### bh_bondi\n\nnew bondi\n" + report.END.format("bh_bondi") in text
+    assert "\n\ntext after\n\n" + report.BEGIN.format("cooling_box") + "\n#### cooling_box\n" in text
+    assert text.endswith(report.END.format("cooling_box") + "\n")
+
+
+def test_validate_black_hole_boxes_quick(tmp_path):
+    """The Bondi and Eddington boxes at their quick resolution (8^3; the Eddington box to t = 0.05):
+    the Bondi rate of the first step within 1% of the formula of the medium, every step's rates to
+    round-off, the swallowed mass and the e-folding against the Salpeter time within the
+    discretisation's bias (gadgetpy.validate.metrics.bondi_checks / eddington_checks give each
+    tolerance's derivation); --doc writes both sections with the plots linked relative to the file."""
+    refs = tmp_path / "refs.json"
+    shutil.copy(references_path(ROOT), refs)
+    doc = tmp_path / "doc.md"
+    doc.write_text("# doc\n")
+    results = validate(["bh_bondi", "bh_eddington"], quick=True, out=str(tmp_path / "report"), references=str(refs),
+                       root=ROOT, doc=str(doc))
+    assert [(r.scene, r.n) for r in results] == [("bh_bondi", 8), ("bh_eddington", 8)]
+    assert all(r.passed for r in results), [(r.scene, r.checks) for r in results if not r.passed]
+    text = doc.read_text()
+    for name in ("bh_bondi", "bh_eddington"):
+        assert f"#### {name}" in text
+        if results[0].png is not None:  # (matplotlib installed)
+            assert f"](report/{name}.png)" in text
