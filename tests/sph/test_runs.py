@@ -37,22 +37,25 @@ def energy_log(tmp_path):
 
 def test_sod_gamma_14_at_least_as_good_as_gadget4(tmp_path):
     """docs/reference/PEERS.md's tube (48x24x24 + 24x12x12, gamma 1.4, t = 0.2, cubic, 64 +- 2 neighbours,
-    alpha 1): GADGET-4 gives L1 per particle in 0.5 < x < 1.5 of 0.0221 (rho), 0.0405 (v),
-    0.0272 (P): the bounds (a published peer's figures on the same set-up). The measured figures
-    are stored in docs/validation_references.json ("sod", "24"; `gadgetpy validate sod
-    --resolutions 24 --regenerate` rewrites them); at n = 12 / 16 / 32 across: L1(rho) = 0.0260 /
-    0.0238 / 0.0224, so the convergence is slow (lattice noise behind the shock)."""
+    alpha 1), run with GADGET-4's 128 steps (MaxSizeTimestep 0.2 / 128; the scene file's Courant step
+    gives 64): GADGET-4 gives L1 per particle in 0.5 < x < 1.5 of 0.0221 (rho), 0.0405 (v), 0.0272 (P)
+    and a total energy error of +5.6e-5: the bounds (a published peer's figures on the same set-up
+    with the same number of steps). The measured figures are stored in docs/validation_references.json
+    (under "pinned_figures"; the scene file's 64-step run under "sod", "24", which `gadgetpy validate sod
+    --resolutions 24 --regenerate` rewrites): at 128 steps L1 0.02139 / 0.03935 / 0.02647 and energy
+    +1.08e-6 (+2.5e-7 at 256 steps: second order; the 64-step run's +1.19e-4 is outside that regime).
+    At n = 12 / 16 / 32 across: L1(rho) = 0.0260 / 0.0238 / 0.0224, so the convergence is slow
+    (lattice noise behind the shock)."""
     from gadgetpy.ic.sod import l1_errors
 
-    f, sim = run_scene(tmp_path, "sod.yml")
+    f, sim = run_scene(tmp_path, "sod.yml", MaxSizeTimestep=0.2 / 128)
+    assert sim.step == 128
     g = f["PartType0"]
     x = g["Coordinates"][:, 0]
     l1 = l1_errors(x, g["Density"][:], g["Velocities"][:, 0], g["Pressure"][:], f["Header"].attrs["Time"])
     assert l1[0] < 0.0221 and l1[1] < 0.0405 and l1[2] < 0.0272
     e = energy_log(tmp_path)
-    # energy: +1.19e-4 measured with 63 steps (our Courant step rounds to 0.2/64); GADGET-4 took
-    # 128 steps and reports +5.6e-5, i.e. the same error per unit step length (~ dt)
-    assert abs(e[-1, 1] / e[0, 1] - 1) < 1.5e-4
+    assert abs(e[-1, 1] / e[0, 1] - 1) < 5.6e-5
     assert np.all(g["InternalEnergy"][:] > 0)
     assert f["Header"].attrs["Kernel"] in (b"cubic spline", "cubic spline")
 
