@@ -42,7 +42,8 @@ def _hot_spot(tmp_path, n=16, **keys):
 
     with h5py.File(ics, "r") as f:
         u0 = f["PartType0/InternalEnergy"][:]
-        m0 = f["PartType0/Masses"][:] if "Masses" in f["PartType0"] else np.full(len(u0), f["Header"].attrs["MassTable"][0])
+        g = f["PartType0"]
+        m0 = g["Masses"][:] if "Masses" in g else np.full(len(u0), f["Header"].attrs["MassTable"][0])
     return Simulation.from_file(str(path), progress=False), float(np.dot(m0, u0))
 
 

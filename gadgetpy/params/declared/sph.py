@@ -22,7 +22,7 @@ declare(
           "tau = h / (2 l c) with h the support radius (Morris & Monaghan 1997 use 0.1-0.2 of their h = "
           "support / 2)", _M, minimum=1e-6),
     Param("ArtCondConst", float, 0.0, "", "gadgetpy: artificial conduction alpha_u of internal energy "
-          "(Price 2008); 0 = off", _M, minimum=0.0),
+          "(Price 2008); 0 = off; alpha_u v_sig,u adds to the pair's Courant signal velocity", _M, minimum=0.0),
     Param("ArtCondSignalVelocity", str, "auto", "", "gadgetpy: conduction signal velocity: 'pressure' "
           "sqrt(|P_i - P_j| / rho_ij) (Price 2008), 'velocity' |v_ij . r_ij| / r_ij (Wadsley et al. 2008; "
           "zero in hydrostatic contacts under gravity), 'auto' = velocity when SELFGRAVITY is on", _M,
