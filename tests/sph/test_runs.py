@@ -35,29 +35,43 @@ def energy_log(tmp_path):
     return np.loadtxt(tmp_path / "out" / "energy.txt")
 
 
-def test_sod_gamma_14_at_least_as_good_as_gadget4(tmp_path):
-    """docs/reference/PEERS.md's tube (48x24x24 + 24x12x12, gamma 1.4, t = 0.2, cubic, 64 +- 2 neighbours,
-    alpha 1), run with GADGET-4's 128 steps (MaxSizeTimestep 0.2 / 128; the scene file's Courant step
-    gives 64): GADGET-4 gives L1 per particle in 0.5 < x < 1.5 of 0.0221 (rho), 0.0405 (v), 0.0272 (P)
-    and a total energy error of +5.6e-5: the bounds (a published peer's figures on the same set-up
-    with the same number of steps). The measured figures are stored in docs/validation_references.json
-    (under "pinned_figures"; the scene file's 64-step run under "sod", "24", which `gadgetpy validate sod
-    --resolutions 24 --regenerate` rewrites): at 128 steps L1 0.02139 / 0.03935 / 0.02647 and energy
-    +1.08e-6 (+2.5e-7 at 256 steps: second order; the 64-step run's +1.19e-4 is outside that regime).
-    At n = 12 / 16 / 32 across: L1(rho) = 0.0260 / 0.0238 / 0.0224, so the convergence is slow
-    (lattice noise behind the shock)."""
+def _sod_against_gadget4(tmp_path, **overrides):
+    """docs/reference/PEERS.md's tube (48x24x24 + 24x12x12, gamma 1.4, t = 0.2, cubic, 64 +- 2
+    neighbours, alpha 1): L1 per particle in 0.5 < x < 1.5 below GADGET-4's 0.0221 (rho), 0.0405 (v),
+    0.0272 (P) (a published peer's figures on the same set-up), u > 0; returns (sim, energy drift)."""
     from gadgetpy.ic.sod import l1_errors
 
-    f, sim = run_scene(tmp_path, "sod.yml", MaxSizeTimestep=0.2 / 128)
-    assert sim.step == 128
+    f, sim = run_scene(tmp_path, "sod.yml", **overrides)
     g = f["PartType0"]
     x = g["Coordinates"][:, 0]
     l1 = l1_errors(x, g["Density"][:], g["Velocities"][:, 0], g["Pressure"][:], f["Header"].attrs["Time"])
     assert l1[0] < 0.0221 and l1[1] < 0.0405 and l1[2] < 0.0272
-    e = energy_log(tmp_path)
-    assert abs(e[-1, 1] / e[0, 1] - 1) < 5.6e-5
     assert np.all(g["InternalEnergy"][:] > 0)
     assert f["Header"].attrs["Kernel"] in (b"cubic spline", "cubic spline")
+    e = energy_log(tmp_path)
+    return sim, e[-1, 1] / e[0, 1] - 1
+
+
+def test_sod_gamma_14_at_least_as_good_as_gadget4(tmp_path):
+    """The tube with the scene file's Courant steps (64; GADGET-4 took 128): the L1 bounds above.
+    The measured figures are stored in docs/validation_references.json ("sod", "24"; `gadgetpy
+    validate sod --resolutions 24 --regenerate` rewrites them), energy drift +1.19e-4 among them,
+    for which no bound is derived at 64 steps (test_sod_energy_at_gadget4_steps has GADGET-4's at
+    its 128). At n = 12 / 16 / 32 across: L1(rho) = 0.0260 / 0.0238 / 0.0224, so the convergence is
+    slow (lattice noise behind the shock)."""
+    _sod_against_gadget4(tmp_path)
+
+
+@pytest.mark.slow
+def test_sod_energy_at_gadget4_steps(tmp_path):
+    """The same tube with GADGET-4's 128 steps (MaxSizeTimestep 0.2 / 128): GADGET-4's published total
+    energy error on it, +5.6e-5 (docs/reference/PEERS.md), is the bound, and the L1 bounds hold
+    there too. Measured (docs/validation_references.json, "pinned_figures"): energy +1.08e-6
+    (+2.5e-7 with 256 steps: second order; the 64-step run's +1.19e-4 is outside that regime), L1
+    0.02139 / 0.03935 / 0.02647. Slow: twice the steps of the test above (~40 s)."""
+    sim, drift = _sod_against_gadget4(tmp_path, MaxSizeTimestep=0.2 / 128)
+    assert sim.step == 128
+    assert abs(drift) < 5.6e-5
 
 
 def _gresho(tmp_path, **kw):
