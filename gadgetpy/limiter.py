@@ -140,9 +140,18 @@ def limit_timesteps(sim, factor):
     if comm.sum(len(active_gas)) == 0:  # (decisions that lead to collectives are global)
         return 0
     step = p.ti_step[gas]
+    # per-particle factors from the modules (SPH with conduction: 1 for the particles it changes
+    # strongly, sph.module.SPHModule.limiter_factors); the smallest of all ranks decides what to search
+    factors = np.full(ngas, int(factor), dtype=np.int64)
+    for module in sim.modules:
+        own = getattr(module, "limiter_factors", None)
+        own = own(sim, factor) if own is not None else None
+        if own is not None:
+            factors = np.minimum(factors, own)
+    fmin = int(comm.min(int(factors.min()) if ngas else int(factor)))
     longest = int(comm.max(int(step.max()) if ngas else 0))
     shortest_active = int(comm.min(int(step[active_gas].min()) if len(active_gas) else NO_STEP))
-    if longest <= factor * shortest_active:
+    if longest <= fmin * shortest_active:
         return 0  # no step can exceed factor x the shortest active one: nothing to cap (exact)
     is_active = np.zeros(ngas, dtype=bool)
     is_active[active_gas] = True
@@ -159,10 +168,10 @@ def limit_timesteps(sim, factor):
         gpos, gh, gstep, gact = ghosts.send(pos, h, step, is_active)
         pos, h = np.concatenate((pos, gpos)), np.concatenate((h, gh))
         ext_step, ext_active = np.concatenate((step, gstep)), np.concatenate((is_active, gact))
-        shortest = shortest_neighbour_step(pos, h, ext_step, ext_active, box, factor)[:ngas]
+        shortest = shortest_neighbour_step(pos, h, ext_step, ext_active, box, fmin)[:ngas]
     else:
-        shortest = shortest_neighbour_step(pos, h, step, is_active, box, factor)
-    cap = np.where(shortest < NO_STEP, shortest * factor, NO_STEP)
+        shortest = shortest_neighbour_step(pos, h, step, is_active, box, fmin)
+    cap = np.where(shortest < NO_STEP, shortest * factors, NO_STEP)
     too_long = step > cap
     if not too_long.any():
         return 0

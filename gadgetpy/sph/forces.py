@@ -36,9 +36,11 @@ antisymmetric, so it conserves energy only when both members kick it over the sa
 cold particle next to a hot one otherwise sits on a step twice the hot one's (c_c + c_h against
 the hot pairs' 2 c_h) and applies its rate of the step's start throughout while the hot partner's u
 falls (Sedov, ArtCondConst 1, 16^3: +4.7% of the energy; with this speed the partners share the
-step and the drift is +0.04%, tests/sph/test_conduction.py). The speed is symmetric in the pair;
-it does not force equal steps in general (the two criteria differ by up to 2 / (1 + sqrt((gamma -
-1) / gamma)) = 1.13 for gamma 5/3 in a hot-cold pair, so the power-of-two bins can still split them).
+step, tests/sph/test_conduction.py). The speed is symmetric in the pair; it does not force equal
+steps in general (the two criteria differ by up to 2 / (1 + sqrt((gamma - 1) / gamma)) = 1.13 for
+gamma 5/3 in a hot-cold pair, so the power-of-two bins can still split them): the limiter's factor 1
+for the particles conduction changes strongly and the loss limit per step (module.py,
+limiter_factors, COND_LOSS) do the rest (docs/benchmarks.md, "Conduction's energy").
 Every pair term is computed by particle i from its own neighbour list; the pair formula is
 antisymmetric, so momentum is conserved to round-off without a symmetric pair loop.
 """

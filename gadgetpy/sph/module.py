@@ -67,6 +67,11 @@ SPH_PAIR_COST = 10.0  # cost of a neighbour pair (both loops) in gravity interac
 STATE_KEYS = ("f", "divv", "curl", "vsig", "csnd", "nngb", "y", "dydh", "dndh", "lag", "pairs")
 COMOVING_KEYS = ("hacc", "hscale")
 PE_INIT_ITERATIONS = 5
+# conduction (ArtCondConst > 0): the largest fraction of A that its decrease may take in one step
+# (timestep_limit), and the change of A over a step above which a particle takes no longer a step
+# than its shortest active neighbour (limiter_factors); docs/benchmarks.md, "Conduction's energy"
+COND_LOSS = 0.5
+COND_SHARE = 0.5
 FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 
@@ -626,8 +631,10 @@ class SPHModule(Module):
         """GADGET-4's hydro step (timestep.cc get_timestep_hydro), h the support radius:
         the smallest of the Courant step 2 CourantFac h / v_sig,max, the kinematic step
         sqrt(2 ErrTolIntAccuracy h / |a|) with the total acceleration, and the smoothing-length
-        step CourantFac |h / (dh/dt)| = 3 CourantFac / |div v|. Decoupled (wind) particles get no
-        limit here: no hydrodynamic force acts on them (gravity's criterion sets their step)."""
+        step CourantFac |h / (dh/dt)| = 3 CourantFac / |div v|; with conduction on (whose signal
+        velocity is in v_sig, forces.py) also COND_LOSS A / |dA/dt| where A decreases. Decoupled
+        (wind) particles get no limit here: no hydrodynamic force acts on them (gravity's criterion
+        sets their step)."""
         p = sim.particles
         out = np.full(len(active), np.inf)
         gi, sel = active.of_type(0), active.range_of(0)
@@ -647,10 +654,35 @@ class SPHModule(Module):
             dt = 2.0 * self.courant * h / np.where(vsig > 0, vsig, 0.0)
             dt = np.minimum(dt, np.sqrt(2.0 * self.errtol_int * h / acc))
             dt = np.minimum(dt, 3.0 * self.courant / np.abs(divv))
+        if self.cond_alpha > 0.0 and not self.isothermal:
+            # conduction is the only term that takes A down: no more than COND_LOSS of A per step, an
+            # accuracy limit of its own (the Courant step allows a particle to lose up to 80% of A per
+            # step at CourantFac 0.3 in the Sedov hot spot), which also keeps the kick's halving of A
+            # (a decrease of more than half in a half step) out of reach at a constant rate
+            loss = np.minimum(p.dAdt[gi], 0.0)
+            with np.errstate(divide="ignore"):
+                dt = np.minimum(dt, np.where(loss < 0.0, COND_LOSS * p.entropy[gi] / np.abs(loss), np.inf))
         if self.decoupling:
             dt[sim.hydro.decoupled()[gi]] = np.inf
         out[sel] = dt
         return out
+
+    def limiter_factors(self, sim, factor):
+        """The timestep limiter's factor per gas particle (gadgetpy.limiter; None: TimestepLimiterFactor
+        for all). With conduction on, 1 for a particle whose A changes by more than COND_SHARE of
+        itself over its step, so that it takes no longer a step than its shortest active neighbour:
+        the conduction exchange is antisymmetric in the pair and conserves energy exactly when both
+        members kick it over the same interval, while a member on a longer step applies the rate of
+        its step's start throughout (the cold partners of a hot spot; tests/sph/test_conduction.py)."""
+        if self.cond_alpha <= 0.0 or self.ng == 0 or self.isothermal:
+            return None
+        from gadgetpy.integrator import Interval
+
+        p = sim.particles
+        g = self.gas
+        dt = Interval(sim.integrator, p.ti_begin[g], p.ti_begin[g] + p.ti_step[g]).dt
+        strong = np.abs(p.dAdt) * dt > COND_SHARE * p.entropy
+        return np.where(strong, 1, int(factor)).astype(np.int64)
 
     def energies(self, sim):
         return {}

@@ -77,3 +77,27 @@ def test_conduction_partners_share_the_step_of_the_hot_spot(tmp_path):
     assert len(hot) == 32 and len(exchanging) > 2 * len(hot)
     assert np.all(hot_step == hot_step[0])
     assert np.all(p.ti_step[exchanging] == hot_step[0]), np.unique(p.ti_step[exchanging] / hot_step[0])
+
+
+def test_conduction_loss_limit_and_limiter_at_a_long_courant_step(tmp_path):
+    """At CourantFac 0.3 the pair speed alone no longer keeps the partners together and the Courant
+    step lets a particle lose up to 80% of its A in a step (the run drifted +1.05%; now +0.05%,
+    docs/benchmarks.md). What the two added criteria guarantee, at t = 0: no particle's A falls by
+    more than COND_LOSS of itself over its step (at a constant rate, so the kick's halving of A,
+    a fall of more than half in a half step, is never reached), and every particle that its dA/dt
+    changes by more than COND_SHARE of A over its step is on no longer a step than its shortest
+    neighbour (r < max(h_i, h_j): the neighbours of the limiter, gadgetpy.limiter)."""
+    from gadgetpy.limiter import NO_STEP, shortest_neighbour_step
+    from gadgetpy.sph.module import COND_LOSS, COND_SHARE
+
+    sim, _ = _hot_spot(tmp_path, CourantFac=0.3)
+    p = sim.particles
+    ng = int(p.npart[0])
+    dt = p.ti_step[:ng] * sim.timeline.interval
+    change = p.dAdt[:ng] * dt / p.entropy[:ng]
+    assert change.min() >= -COND_LOSS * (1 + 1e-12) and change.min() < -0.2  # the limit binds
+    strong = np.abs(change) > COND_SHARE
+    assert strong.sum() > 100
+    shortest = shortest_neighbour_step(p.pos[:ng], p.hsml, p.ti_step[:ng], np.ones(ng, dtype=bool), np.ones(3))
+    assert np.all(shortest[strong] < NO_STEP)
+    assert np.all(p.ti_step[:ng][strong] <= shortest[strong])
