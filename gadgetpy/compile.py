@@ -1,8 +1,8 @@
 """Numba's compile: how long a run spends in it, and ``gadgetpy compile`` to fill the cache ahead.
 
 A first run on a machine (or after the code changed) compiles every numba kernel the scene
-uses before its first step; later runs load them from numba's cache (``__pycache__`` beside the
-sources, or ``NUMBA_CACHE_DIR``). Two things here:
+uses before its first step; later runs load them from numba's cache (gadgetpy.kernel_cache: a directory named by the hash of
+the package's source, in ``gadgetpy/__pycache__`` or under ``NUMBA_CACHE_DIR``). Two things here:
 
 ``CompileClock``: counts the seconds numba spends compiling (its ``numba:compile`` events,
 which fire only on a cache miss) while it is installed, and shows them while it compiles:
@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+from gadgetpy import kernel_cache
 from gadgetpy.errors import UserError
 
 #: particles of each type kept in a miniature (above the serial/parallel switch of the tree walk,
@@ -376,7 +377,7 @@ def main(args):
                         else "nothing to compile (the cache holds every kernel it uses)")
                 print(f"gadgetpy: compile: {label}: {done}", file=sys.stderr if announce else sys.stdout, flush=True)
     if comm.is_root:
-        where = os.environ.get("NUMBA_CACHE_DIR") or "__pycache__ beside the sources"
+        where = kernel_cache.directory() or "__pycache__ beside the sources"
         print(f"gadgetpy: compile: {total.kernels} kernels compiled in {total.seconds:.1f} s "
               f"({time.perf_counter() - start:.1f} s in all); numba cache: {where}")
     return 0

@@ -24,6 +24,7 @@ A module that the parameters do not switch on is never imported (``gadgetpy.modu
 module declares itself in its folder's declare.py and the parameter that switches it on).
 """
 import glob
+import hashlib
 import os
 import signal
 import sys
@@ -34,7 +35,7 @@ import warnings
 import numpy as np
 
 from gadgetpy.errors import Interrupted, ParameterError, UserError
-from gadgetpy import module_report, modules as modulereg
+from gadgetpy import kernel_cache, module_report, modules as modulereg
 from gadgetpy.integrator import ActiveSet, Integrator
 from gadgetpy.io import formats, restart
 from gadgetpy.io.ics import load_particles
@@ -244,12 +245,19 @@ class Simulation(Stepping, Outputs):
         return module_report.modules_table(self)
 
     def _kernels_cached(self):
-        """Whether numba's cache (``__pycache__`` beside the sources) holds kernels of every module
-        that is on; a guess (True) when NUMBA_CACHE_DIR puts the cache elsewhere."""
-        if os.environ.get("NUMBA_CACHE_DIR"):
-            return True
+        """Whether numba's cache (gadgetpy.kernel_cache: the directory of this source) holds kernels
+        of every module that is on. numba files a kernel of folder F under F's base name and the
+        SHA-1 of its absolute path (numba.core.caching's get_suitable_cache_subpath)."""
+        cache = kernel_cache.directory()
+        if not cache:
+            return True  # not configured: no guess
+
+        def subpath(folder):
+            folder = os.path.abspath(folder)
+            return os.path.basename(folder) + "_" + hashlib.sha1(folder.encode()).hexdigest()
+
         folders = {os.path.dirname(sys.modules[type(m).__module__].__file__) for m in self.modules}
-        return all(glob.glob(os.path.join(glob.escape(f), "__pycache__", "*.nbi")) for f in folders)
+        return all(glob.glob(os.path.join(glob.escape(os.path.join(cache, subpath(f))), "*.nbi")) for f in folders)
 
     def _start(self):
         self.snapshot_number = self.params["SnapshotNumberStart"]
