@@ -18,8 +18,14 @@ own minimum and a minimum does not depend on the order of the candidates, so the
 same bits on any thread count. A candidate cell is skipped when it holds no active particle or
 when the gap between the two cells exceeds max(search radius of the target cell, hmax of the
 active particles of the candidate cell); a target cell searches as far as the largest active h that
-reaches it (neighbours.reach_radius), which keeps the search local in clustered sets.
+reaches it (neighbours.reach_radius), which keeps the search local in clustered sets. When that
+reach spans more cells than hold active particles (a few diffuse particles with h of hundreds of
+cells, as winds and escaped gas in a galaxy merger), the target cell scans the list of cells with
+active particles instead of the cube of cells around it: the same cells and periodic images pass
+the same gap test, in another order, and a minimum does not depend on the order.
 """
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -45,9 +51,80 @@ def _cell_stats(h, active, start):
     return hall, hact
 
 
+@njit(cache=True)
+def _images(d, k, n, periodic):
+    """The cell offsets o in [-k, k] at which a cell d cells away along an axis of n cells appears
+    (d + t n for whole t when periodic, d alone when open), as (first t, last t): the offsets the
+    cube loop of neighbours.gather_cells visits for that cell."""
+    if not periodic:
+        return (0, 0) if abs(d) <= k else (1, 0)
+    return int(math.ceil((-k - d) / n)), int(math.floor((k - d) / n))
+
+
+@njit(cache=True)
+def _gather_listed(c, radius, rown, hcell, nc, cs, box, periodic, acells, start, x, y, z, bx, by, bz, bidx):
+    """gather_cells (with its per-cell h test) over the cells listed in ``acells`` (those holding
+    active particles) instead of the cube of cells within ``radius``: each listed cell at each of
+    its periodic images within the cube, with the same gap test. Returns the count, or -needed."""
+    iz = c % nc[2]
+    iy = (c // nc[2]) % nc[1]
+    ix = c // (nc[1] * nc[2])
+    kx = int(math.ceil(radius / cs[0]))
+    ky = int(math.ceil(radius / cs[1]))
+    kz = int(math.ceil(radius / cs[2]))
+    cap = bx.size
+    m = 0
+    for a in range(acells.size):
+        j = acells[a]
+        jz = j % nc[2]
+        jy = (j // nc[2]) % nc[1]
+        jx = j // (nc[1] * nc[2])
+        lim = max(rown, hcell[j])
+        tx0, tx1 = _images(jx - ix, kx, nc[0], periodic)
+        ty0, ty1 = _images(jy - iy, ky, nc[1], periodic)
+        tz0, tz1 = _images(jz - iz, kz, nc[2], periodic)
+        for tx in range(tx0, tx1 + 1):
+            gx = max(abs(jx - ix + tx * nc[0]) - 1, 0) * cs[0]
+            for ty in range(ty0, ty1 + 1):
+                gy = max(abs(jy - iy + ty * nc[1]) - 1, 0) * cs[1]
+                for tz in range(tz0, tz1 + 1):
+                    gz = max(abs(jz - iz + tz * nc[2]) - 1, 0) * cs[2]
+                    if gx * gx + gy * gy + gz * gz >= lim * lim:
+                        continue
+                    s0 = start[j]
+                    s1 = start[j + 1]
+                    if m + (s1 - s0) > cap:
+                        m += s1 - s0
+                        cap = -1
+                        continue
+                    sx = tx * box[0] if periodic else 0.0
+                    sy = ty * box[1] if periodic else 0.0
+                    sz = tz * box[2] if periodic else 0.0
+                    for s in range(s0, s1):
+                        bx[m] = x[s] + sx
+                        by[m] = y[s] + sy
+                        bz[m] = z[s] + sz
+                        bidx[m] = s
+                        m += 1
+    return -m if cap < 0 else m
+
+
+@njit(cache=True, inline="always")
+def _gather_active(c, radius, rown, hcell, nc, cs, box, periodic, acells, start, x, y, z, bx, by, bz, bidx):
+    """The active candidates of target cell c: from the cube of cells within ``radius`` or, when
+    that cube has more cells than ``acells`` lists, from the listed cells."""
+    kx = int(math.ceil(radius / cs[0]))
+    ky = int(math.ceil(radius / cs[1]))
+    kz = int(math.ceil(radius / cs[2]))
+    if (2 * kx + 1) * (2 * ky + 1) * (2 * kz + 1) > acells.size:
+        return _gather_listed(c, radius, rown, hcell, nc, cs, box, periodic, acells, start, x, y, z, bx, by, bz,
+                              bidx)
+    return gather_cells(c, radius, rown, hcell, True, nc, cs, box, periodic, start, x, y, z, bx, by, bz, bidx)
+
+
 @njit(cache=True, parallel=True)
 def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, ay, az, ah, astep, hall, hact, reach,
-                         step, factor):
+                         step, factor, acells):
     """For each particle (sorted order): the smallest step of an active particle j with
     r_ij < max(h_i, h_j) (NO_STEP when there is none). The active particles come as compact
     copies in cell order (``astart`` per cell, positions, h, step): the gather sees active
@@ -62,12 +139,12 @@ def shortest_active_step(nc, cs, box, periodic, start, x, y, z, h, astart, ax, a
             continue
         bx, by, bz, bidx, _a, _b = alloc_buffers(np.int64(256))  # not a literal (sph.density)
         radius = max(hall[c], reach[c])
-        m = gather_cells(c, radius, hall[c], hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz,
-                         bidx)
+        m = _gather_active(c, radius, hall[c], hact, nc, cs, box, periodic, acells, astart, ax, ay, az, bx, by, bz,
+                           bidx)
         if m < 0:
             bx, by, bz, bidx, _a, _b = alloc_buffers(-m)
-            m = gather_cells(c, radius, hall[c], hact, True, nc, cs, box, periodic, astart, ax, ay, az, bx, by, bz,
-                             bidx)
+            m = _gather_active(c, radius, hall[c], hact, nc, cs, box, periodic, acells, astart, ax, ay, az, bx, by,
+                               bz, bidx)
         skip_below = -1  # a target with step <= skip_below cannot be capped
         if factor > 0:
             cmin = NO_STEP
@@ -121,7 +198,7 @@ def shortest_neighbour_step(pos, hsml, step, active_mask, box, factor=0):
     np.cumsum(np.bincount(grid.cell[sel], minlength=grid.ncell), out=astart[1:])
     res = shortest_active_step(grid.nc, grid.cs, grid.box, grid.periodic, grid.cell_start, grid.x, grid.y, grid.z,
                                s_h, astart, grid.x[sel], grid.y[sel], grid.z[sel], s_h[sel], s_step[sel], hall, hact,
-                               reach, s_step, int(factor))
+                               reach, s_step, int(factor), np.flatnonzero(np.diff(astart) > 0))
     out = np.empty(n, dtype=np.int64)
     out[order] = res
     return out

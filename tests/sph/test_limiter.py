@@ -50,3 +50,26 @@ def test_no_active_particle_means_no_cap():
     pos = rng.uniform(0, 1, (100, 3))
     got = shortest_neighbour_step(pos, np.full(100, 0.3), np.ones(100, np.int64), np.zeros(100, bool), None)
     assert np.all(got == NO_STEP)
+
+
+@pytest.mark.parametrize("box", [np.array([1.0, 1.0, 1.0]), None])
+def test_diffuse_particles_with_huge_h_around_a_dense_clump(box):
+    """A galaxy merger's gas: a dense clump (h ~ 0.003) and diffuse particles (winds, escaped gas)
+    with h up to 0.45 of the box, hundreds of cells: their reach spans more cells than hold active
+    particles, so the target cells scan the list of active cells instead of the cube of cells
+    (limiter._gather_listed). The minimum is the brute-force one, periodic images included."""
+    rng = np.random.default_rng(3)
+    n_clump, n_diffuse = 2000, 300
+    pos = np.concatenate((0.5 + rng.normal(0, 0.01, (n_clump, 3)), rng.uniform(0, 1, (n_diffuse, 3))))
+    h = np.concatenate((np.full(n_clump, 0.003) * np.exp(rng.uniform(0, 1, n_clump)),
+                        np.exp(rng.uniform(np.log(0.05), np.log(0.45), n_diffuse))))
+    n = len(pos)
+    step = np.left_shift(1, rng.integers(3, 20, n)).astype(np.int64)
+    active = rng.uniform(size=n) < 0.3
+    want = brute_shortest(pos, h, step, active, box)
+    np.testing.assert_array_equal(shortest_neighbour_step(pos, h, step, active, box), want)
+    factor = 2
+    pruned = shortest_neighbour_step(pos, h, step, active, box, factor)
+    capped = step > np.where(want < NO_STEP, want * factor, NO_STEP)
+    assert capped.sum() > n // 10
+    np.testing.assert_array_equal(pruned[capped], want[capped])
