@@ -21,6 +21,8 @@ TimeMax: 1.0
 TimeOfFirstSnapshot: 0.02
 TimeBetSnapshot: 1.25              # a factor in comoving runs: a = 0.02 * 1.25^n
 MaxSizeTimestep: 0.01              # d ln a
+TimeBetStatistics: 1.25            # energy.txt at each output (a factor in a); 0 would recompute the
+                                   # potential of every particle at every step, half the run's cost
 Omega0: 0.3
 OmegaLambda: 0.7
 OmegaBaryon: 0.0
