@@ -37,6 +37,13 @@ from numba import njit, prange
 from gadgetpy.gravity.ewald import interpolate
 
 
+#: the source loops over a group's targets run over a multiple of this many targets (padded): LLVM
+#: vectorises them 8 doubles wide (AVX-512) and leaves the remainder to scalar code at ~4x the cost
+#: per pair (15 ns against 4 ns for the TreePM point masses), which groups with few active
+#: targets were made of almost entirely. 8 is also a multiple of the AVX2 width (4).
+LANES = 8
+
+
 @njit(cache=True)
 def make_groups(count, nxt, groupsize):
     """Tree nodes that form the target groups: the largest nodes with <= groupsize particles
@@ -584,7 +591,7 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
         srcn = np.empty((1024, 10))
         srcp = np.empty((1024, 4))
         srcs = np.empty((1024, 5))
-        tb = np.empty((8, maxgroup))
+        tb = np.empty((8, maxgroup + LANES))
         tidx = np.empty(maxgroup, dtype=np.int64)
         gc = np.empty(3)
         gw = np.empty(3)
@@ -618,7 +625,17 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                     hi = max(hi, tb[k, t])
                 gc[k] = 0.5 * (lo + hi)
                 gw[k] = 0.5 * (hi - lo)
-            for t in range(nt):
+            # the source loops run over nv >= nt targets, a multiple of LANES: padding targets
+            # (copies of the first one, with a softening > 0 so that they count no zero-distance
+            # pair) whose sums are dropped. Every real target's sums are the same operations in
+            # the same order either way (no fastmath: a vector lane rounds as the scalar code).
+            nv = (nt + LANES - 1) // LANES * LANES
+            for t in range(nt, nv):
+                tb[0, t] = tb[0, 0]
+                tb[1, t] = tb[1, 0]
+                tb[2, t] = tb[2, 0]
+                tb[3, t] = 1.0 if tb[3, 0] == 0.0 else tb[3, 0]
+            for t in range(nv):
                 tb[4, t] = 0.0
                 tb[5, t] = 0.0
                 tb[6, t] = 0.0
@@ -680,9 +697,9 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                         nfar += 1
             nzero = np.int64(0)
             if ewtable is not None:  # Newtonian (pruned in the TreePM kernel, ewtable None)
-                nzero = _soft_sources(nt, tb, srcs, nnear, periodic, L, half, ewtable, halfinv, ewen)
+                nzero = _soft_sources(nv, tb, srcs, nnear, periodic, L, half, ewtable, halfinv, ewen)
             if split is not None:  # TreePM short range (pruned in the Newtonian kernel)
-                nzero = _soft_sources_short(nt, tb, srcs, nnear, L, half, inv2rs)
+                nzero = _soft_sources_short(nv, tb, srcs, nnear, L, half, inv2rs)
             for t in range(nt):
                 if tb[3, t] == 0.0:
                     nzero -= 1  # its own pair
@@ -692,11 +709,11 @@ def tree_walk(pos, mass, hsoft, active, aold, geo, mode, theta, alpha, thetamax,
                     tb[7, t] += mass[tidx[t]] * 2.8 / tb[3, t]
             bad[c] += nzero  # c is unique to this iteration
             if ewtable is not None:
-                _point_sources(nt, tb, srcp, nfar, periodic, L, half, ewtable, halfinv, ewen)
-                _quad_sources(nt, tb, srcn, nnod, periodic, L, half, ewtable, halfinv, ewen)
+                _point_sources(nv, tb, srcp, nfar, periodic, L, half, ewtable, halfinv, ewen)
+                _quad_sources(nv, tb, srcn, nnod, periodic, L, half, ewtable, halfinv, ewen)
             if split is not None:
-                _point_sources_short(nt, tb, srcp, nfar, L, half, inv2rs)
-                _quad_sources_short(nt, tb, srcn, nnod, L, half, inv2rs)
+                _point_sources_short(nv, tb, srcp, nfar, L, half, inv2rs)
+                _quad_sources_short(nv, tb, srcn, nnod, L, half, inv2rs)
             for t in range(nt):
                 i = tidx[t]
                 acc[i, 0] = G * tb[4, t]
