@@ -137,9 +137,10 @@ class GravityModule(Module):
         L = getattr(sim, "boxsize", None)
         return None if L is None else np.asarray(L, dtype=np.float64).reshape(3)
 
-    def _forces(self, sim, active_mask, full=False):
+    def _forces(self, sim, active_mask, full=False, potential=True):
         """(acc, pot, interactions) of the tree (TreePM: with the mesh part, unless the mesh is on its
-        own step and not ``full``: then the short-range part only)."""
+        own step and not ``full``: then the short-range part only; with ``potential`` False the
+        mesh potential is left out, and pot is not the potential)."""
         p = sim.particles
         aold = self._aold if (self.criterion == 1 and self._have_aold()) else None
         mode = 1 if aold is not None else 0
@@ -157,7 +158,7 @@ class GravityModule(Module):
 
             return treepm_forces(p.pos, p.mass, self._hsoft(sim), float(sim.units.G), mode, self.theta,
                                  self.errtol, self.thetamax, aold, self._boxsize(sim), self.pmgrid,
-                                 self.asmth, self.rcut, active=active_mask, ids=p.ids,
+                                 self.asmth, self.rcut, active=active_mask, potential=potential, ids=p.ids,
                                  root=self.domain.root if self.domain is not None else None, comm=self.comm,
                                  domain=self.domain)
         if self.comm.size > 1:
@@ -187,11 +188,16 @@ class GravityModule(Module):
         all_active = bool(self.comm.min(int(len(active) == n)))
         lr = self.long_range
         pot_long = None
+        # the mesh potential (one inverse transform and interpolation of four) only where it is used:
+        # EVALPOTENTIAL, or the energy statistics due at this step (they take the potential kept
+        # below; the same condition on every rank)
+        due = getattr(sim, "_statistics_due", None)
+        need_pot = self.want_pot or due is None or bool(due())
         if lr is not None and lr.due(sim.ti):  # the mesh force of everybody, at a long-range step's end
             from gadgetpy.gravity import treepm_long_range
 
             acc_long, pot_long = treepm_long_range(p.pos, p.mass, float(sim.units.G), self._boxsize(sim),
-                                                   self.pmgrid, self.asmth, potential=True, comm=self.comm)
+                                                   self.pmgrid, self.asmth, potential=need_pot, comm=self.comm)
             p.acc_pm[:] = acc_long
             lr.fresh = True
             lr.computations += 1
@@ -202,7 +208,7 @@ class GravityModule(Module):
                 acc0 = acc0 + p.acc_pm
             p.grav_aold[:] = np.sqrt((acc0 ** 2).sum(axis=1))
             self._aold_valid = True
-        acc, pot, nint = self._forces(sim, None if all_active else mask)
+        acc, pot, nint = self._forces(sim, None if all_active else mask, potential=need_pot)
         if pot_long is not None:
             pot = pot + pot_long
         if self.want_pot and pot is not None and (lr is None or pot_long is not None):
@@ -226,7 +232,7 @@ class GravityModule(Module):
             work[active] = WORK_MEMORY * work[active] + (1.0 - WORK_MEMORY) * nint[active] * cost
         self._aold_valid = self._work_valid = True
         self.interactions = float(nint[active].mean()) if len(active) else 0.0
-        if all_active and (lr is None or pot_long is not None):
+        if all_active and (need_pot or not self.treepm) and (lr is None or pot_long is not None):
             p.grav_pot[:] = pot
             self._pot_key = self._positions_key(p)
         else:
