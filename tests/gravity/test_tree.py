@@ -147,6 +147,22 @@ def test_coincident_at_zero_softening():
     assert np.allclose(acc[0], acc[1])
 
 
+@pytest.mark.parametrize("n", [3, 13])
+def test_coincident_pairs_counted_once_with_padded_targets(n):
+    """The walk pads a group's targets to a multiple of walk.LANES with copies of its first target
+    (softening > 0): they must add no pair at zero distance and zero softening. Two of n particles
+    coincide at zero softening: each sees the other once, so the tree reports 2 pairs, as the
+    direct sum does (the count is exact: integers)."""
+    pos = np.random.default_rng(5).random((n, 3))
+    pos[1] = pos[0]
+    with pytest.raises(UserError, match=r"^gravity: 2 pairs"):
+        gravity.accelerations(pos, 1.0, 0.0, criterion="geometric")
+    with pytest.raises(UserError, match=r"^gravity: 2 pairs"):
+        gravity.direct_accelerations(pos, 1.0, 0.0)
+    with pytest.raises(UserError, match=r"^gravity: 2 pairs"):  # the TreePM short-range walk
+        gravity.accelerations(pos, 1.0, 0.0, criterion="geometric", boxsize=1.0, pmgrid=16)
+
+
 def test_same_bits_on_one_and_two_threads(plummer5k):
     import numba
 
