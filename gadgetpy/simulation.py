@@ -455,6 +455,9 @@ def _ic_exists(path):
 
 def run(paramfile, config=None, restart_run=False, max_steps=None, progress=True):
     from gadgetpy.compile import CompileClock
+    from gadgetpy.heap import reuse_freed_memory
+
+    reuse_freed_memory()  # the step's large temporaries reused, not page-faulted in every step
 
     # numba's compile time (a first run on a machine) shown while it compiles, and in info.txt
     with CompileClock(announce=progress and world().is_root) as clock:
