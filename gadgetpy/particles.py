@@ -109,6 +109,7 @@ class Particles:
             np.zeros(0, dtype=np.int8)
         fresh = np.flatnonzero(source < 0)
         table = fieldtable.table()
+        carried_by = {}  # field.types -> (new row's type carries it, old row's type carried it)
         for name in self._fields:
             field = table[name]
             old = getattr(self, name)
@@ -125,8 +126,11 @@ class Particles:
                 if name in new and len(fresh):
                     array[src < 0] = _rows_for(new[name], fresh, int(out.offsets[t]), int(out.offsets[t + 1]))
             else:
-                carried = np.isin(ptype, field.types)
-                keep = (source >= 0) & carried & np.isin(old_type, field.types)
+                types = tuple(field.types)
+                if types not in carried_by:
+                    carried_by[types] = (np.isin(ptype, types), (source >= 0) & np.isin(old_type, types))
+                carried, carried_before = carried_by[types]
+                keep = carried & carried_before
                 if field.on_type_change == "reset":
                     keep &= old_type == ptype
                 if keep.all():
